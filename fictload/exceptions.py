@@ -1,0 +1,62 @@
+"""Exceptions raised by fictload.
+
+Every error the library raises on purpose derives from :class:`FictloadError`, so a
+caller (and the CLI, which maps them to exit code 2) can catch them in one place.
+Each subclass carries the context a user needs to fix the input: the file, the joint,
+the field, and what was expected.
+"""
+
+from __future__ import annotations
+
+
+class FictloadError(Exception):
+    """Base class of all fictload errors."""
+
+
+class TableError(FictloadError):
+    """A DH table file or mapping is invalid.
+
+    Attributes:
+        source: File the table came from (or ``"<dict>"``).
+        joint: Name (or ``#index``) of the offending joint row, if any.
+        field: Offending field, if any.
+        reason: What is wrong and what was expected.
+    """
+
+    def __init__(
+        self,
+        source: str,
+        reason: str,
+        joint: str | None = None,
+        field: str | None = None,
+    ) -> None:
+        self.source = source
+        self.joint = joint
+        self.field = field
+        self.reason = reason
+        where = source
+        if joint is not None:
+            where += f": joint {joint}"
+        if field is not None:
+            where += f": field '{field}'"
+        super().__init__(f"{where}: {reason}")
+
+
+class ExtensionError(FictloadError):
+    """A fictitious-joint request cannot be realised (unknown joint, bad component, ...)."""
+
+
+class ConversionError(FictloadError):
+    """A model could not be converted to or loaded from URDF."""
+
+
+class ModelError(FictloadError):
+    """A model (URDF, frame, joint) lookup or construction failed."""
+
+
+class TaskError(FictloadError):
+    """A task file is invalid or inconsistent with its model."""
+
+
+class SolverError(FictloadError):
+    """A numerical solver failed in a way that is not a property of the problem."""

@@ -1,0 +1,230 @@
+"""Pinocchio models of DH tables (original or extended) and of URDF files.
+
+:class:`RobotModel` bundles what the dynamics, the verification and the planner need:
+the Pinocchio model with the table's gravity, the exact URDF text it was built from,
+joint limits, actuator limits, joint terms, and which velocity indices are fictitious
+(and what they measure).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .dh import DHTable, load_table
+from .exceptions import ConversionError, ModelError
+from .fictitious import (
+    ConstraintRow,
+    FictitiousRequest,
+    constraint_map,
+    extend,
+    reporting_offset,
+)
+from .urdf import UNLIMITED, table_to_urdf_string
+
+
+@dataclass(frozen=True, eq=False)
+class ConstraintSite:
+    """Where and how a real joint's constraint loads are reported.
+
+    The reporting frame J in the world is ``oMf[parent_frame] * offset`` on the parent
+    side, times the joint's own motion ``motion(q[index])`` on the child side.
+
+    Attributes:
+        joint: Real joint name.
+        index: Velocity index of the real joint.
+        joint_type: ``"revolute"`` or ``"prismatic"``.
+        frame: ``"child"`` or ``"parent"``.
+        parent_frame: Pinocchio frame on the parent side of the joint.
+        offset: Placement of J (at q = 0) in ``parent_frame``.
+        rows: The fictitious rows measuring this joint, in velocity order.
+    """
+
+    joint: str
+    index: int
+    joint_type: str
+    frame: str
+    parent_frame: str
+    offset: pin.SE3
+    rows: tuple[ConstraintRow, ...]
+
+    @property
+    def components(self) -> tuple[str, ...]:
+        """Measured components, in row order."""
+        return tuple(r.component for r in self.rows)
+
+
+@dataclass(frozen=True, eq=False)
+class RobotModel:
+    """A Pinocchio model plus the fictload metadata around it.
+
+    Attributes:
+        model: Pinocchio model (gravity set), one velocity per joint.
+        urdf: The exact URDF text the model was built from.
+        names: Joint names in velocity order, shape (nv,).
+        lower: Lower joint limits [rad or m], shape (nv,).
+        upper: Upper joint limits [rad or m], shape (nv,).
+        effort: Actuator limits |tau| [N m or N], ``inf`` where unlimited, shape (nv,).
+        fictitious: Fictitious rows (velocity index, joint measured, component).
+        sites: Reporting frames of the joints whose loads are measured, by joint name.
+        table: The (possibly extended) DH table, if the model came from one.
+        damping: Viscous damping per joint [N m s/rad], shape (nv,).
+        stiffness: Stiffness per joint [N m/rad], shape (nv,).
+        rest: Rest position of the stiffness [rad or m], shape (nv,).
+        coulomb: Coulomb friction level [N m], shape (nv,).
+        coulomb_velocity: Smoothing velocity of the Coulomb friction [rad/s], shape (nv,).
+    """
+
+    model: pin.Model
+    urdf: str
+    names: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    effort: np.ndarray
+    fictitious: tuple[ConstraintRow, ...] = ()
+    sites: dict[str, ConstraintSite] = field(default_factory=dict)
+    table: DHTable | None = None
+    damping: np.ndarray | None = None
+    stiffness: np.ndarray | None = None
+    rest: np.ndarray | None = None
+    coulomb: np.ndarray | None = None
+    coulomb_velocity: np.ndarray | None = None
+
+    @property
+    def nv(self) -> int:
+        """Number of joint velocities (real and fictitious)."""
+        return self.model.nv
+
+    @property
+    def fictitious_indices(self) -> np.ndarray:
+        """Velocity indices of fictitious joints, shape (f,)."""
+        return np.array([r.row for r in self.fictitious], dtype=int)
+
+    @property
+    def real_indices(self) -> np.ndarray:
+        """Velocity indices of real joints, shape (n,)."""
+        fict = set(self.fictitious_indices.tolist())
+        return np.array([i for i in range(self.nv) if i not in fict], dtype=int)
+
+    def frame_id(self, name: str) -> int:
+        """Pinocchio frame id of a link or frame; :class:`ModelError` if unknown."""
+        if not self.model.existFrame(name):
+            import difflib
+
+            names = [f.name for f in self.model.frames]
+            close = difflib.get_close_matches(name, names, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ModelError(f"no link or frame '{name}' in model '{self.model.name}'{hint}")
+        return self.model.getFrameId(name)
+
+    def velocity_index(self, joint: str) -> int:
+        """Velocity index of a joint by name; :class:`ModelError` if unknown."""
+        if joint not in self.names:
+            import difflib
+
+            close = difflib.get_close_matches(joint, self.names, n=1)
+            hint = f" (did you mean '{close[0]}'?)" if close else ""
+            raise ModelError(f"no joint '{joint}' in model '{self.model.name}'{hint}")
+        return self.names.index(joint)
+
+
+def _joint_arrays(model: pin.Model) -> tuple[tuple[str, ...], list[int]]:
+    names, idx = [], []
+    for jid in range(1, model.njoints):
+        if model.nvs[jid] != 1 or model.nqs[jid] != 1:
+            raise ConversionError(f"joint {model.names[jid]} has nq={model.nqs[jid]}, "
+                                  f"nv={model.nvs[jid]}; fictload models need 1-DOF joints "
+                                  "(revolute with limits or prismatic, never continuous)")
+        names.append(model.names[jid])
+        idx.append(model.idx_vs[jid])
+    if idx != list(range(len(idx))):
+        raise ConversionError("joint velocity indices are not in chain order")
+    return tuple(names), idx
+
+
+def model_from_table(table: DHTable,
+                     requests: Iterable[FictitiousRequest] = ()) -> RobotModel:
+    """Pinocchio model of a DH table, extended first by ``requests`` if any.
+
+    Raises:
+        ExtensionError: A request cannot be realised.
+        ConversionError: Pinocchio rejects the generated URDF.
+    """
+    requests = list(requests)
+    if requests:
+        table = extend(table, requests)
+    urdf = table_to_urdf_string(table)
+    try:
+        model = pin.buildModelFromXML(urdf)
+    except (RuntimeError, ValueError) as exc:  # pragma: no cover - generator bug guard
+        raise ConversionError(f"Pinocchio rejected the URDF of '{table.name}': {exc}") from exc
+    model.gravity = pin.Motion(np.asarray(table.gravity, float), np.zeros(3))
+    names, _ = _joint_arrays(model)
+    if list(names) != table.names:
+        raise ConversionError(f"URDF joint order {names} differs from table {table.names}")
+
+    def arr(attr: str) -> np.ndarray:
+        return np.array([getattr(j, attr) for j in table.joints], dtype=float)
+
+    effort = np.array([j.effort if j.effort is not None else np.inf for j in table.joints])
+    rows = tuple(constraint_map(table))
+    return RobotModel(
+        model=model, urdf=urdf, names=names, lower=arr("lower"), upper=arr("upper"),
+        effort=effort, fictitious=rows, sites=_dh_sites(table, rows), table=table,
+        damping=arr("damping"), stiffness=arr("stiffness"), rest=arr("rest"),
+        coulomb=arr("coulomb"), coulomb_velocity=arr("coulomb_velocity"),
+    )
+
+
+def _dh_sites(table: DHTable, rows: Sequence[ConstraintRow]) -> dict[str, ConstraintSite]:
+    sites: dict[str, ConstraintSite] = {}
+    for joint_name in dict.fromkeys(r.joint for r in rows):
+        mine = tuple(r for r in rows if r.joint == joint_name)
+        index = table.index(joint_name)
+        start = min(index, *(r.row for r in mine))
+        parent_frame = "base_link" if start == 0 else table.link_name(start - 1)
+        joint = table.joints[index]
+        sites[joint_name] = ConstraintSite(
+            joint=joint_name, index=index, joint_type=joint.type, frame=mine[0].frame,
+            parent_frame=parent_frame,
+            offset=pin.SE3(reporting_offset(table.convention, joint)), rows=mine)
+    return sites
+
+
+def model_from_urdf(path: str | Path) -> RobotModel:
+    """Pinocchio model of a URDF file (no fictitious joints; gravity -9.81 z).
+
+    Raises:
+        ConversionError: The file does not parse or has multi-DOF joints.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConversionError(f"{path}: cannot read ({exc.strerror})") from exc
+    try:
+        model = pin.buildModelFromXML(text)
+    except (RuntimeError, ValueError) as exc:
+        raise ConversionError(f"{path}: not a valid URDF ({' '.join(str(exc).split())})") \
+            from exc
+    names, _ = _joint_arrays(model)
+    effort = np.where(model.effortLimit >= UNLIMITED, np.inf, model.effortLimit)
+    return RobotModel(model=model, urdf=text, names=names,
+                      lower=np.array(model.lowerPositionLimit),
+                      upper=np.array(model.upperPositionLimit), effort=np.array(effort))
+
+
+def load_model(path: str | Path, requests: Iterable[FictitiousRequest] = (),
+               strict: bool = False) -> RobotModel:
+    """Model from a DH table file (``.yaml``, ``.yml``, ``.json``) or a ``.urdf`` file."""
+    path = Path(path)
+    if path.suffix.lower() == ".urdf":
+        requests = list(requests)
+        if requests:
+            raise ModelError("fictitious joints on URDF input need `add-fictitious`")
+        return model_from_urdf(path)
+    return model_from_table(load_table(path, strict=strict), requests)
