@@ -467,8 +467,6 @@ class _Reader:
                             label, "constraint")
         if not fict and "constraint" in values:
             raise self.fail("only fictitious rows carry 'constraint'", label, "constraint")
-        if fict and mass != 0:
-            raise self.fail("fictitious rows are massless", label, "mass")
         if "original" in data:
             orig = data["original"]
             if not isinstance(orig, Mapping):
@@ -526,6 +524,13 @@ class _Reader:
             if joint.constraint is not None and joint.constraint.joint not in real:
                 raise self.fail(f"constraint refers to unknown real joint "
                                 f"'{joint.constraint.joint}'", joint.name, "constraint.joint")
+        owner = [j.constraint.joint if j.constraint else j.name for j in joints]
+        for i, joint in enumerate(joints):
+            ends_group = i + 1 == len(joints) or owner[i + 1] != owner[i]
+            if joint.mass > 0 and not ends_group:
+                raise self.fail(f"link {owner[i]}'s body must sit on the last row of its group "
+                                "(the row that ends at its DH frame); this row is inside the "
+                                "group and must be massless", joint.name, "mass")
         for key in ("description", "source"):
             if key in data and not isinstance(data[key], str):
                 raise self.fail("expected text", None, key)

@@ -1,0 +1,48 @@
+"""Models shipped with fictload and the URDF files generated from them (``urdf/``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .dh import DHTable, load_table
+from .fictitious import FictitiousRequest
+from .urdf import table_to_urdf_string
+
+MODELS_DIR = Path(__file__).parent / "models"
+
+PAPER_3R_FICTITIOUS = (FictitiousRequest("j3", ("fx", "fy"), "child"),)
+"""The paper's Table 2: two prismatic fictitious joints between links 2 and 3, reported in
+link 3's frame (child side of joint 3)."""
+
+BUNDLED_URDFS: dict[str, tuple[str, tuple[FictitiousRequest, ...]]] = {
+    "planar3r.urdf": ("planar3r", ()),
+    "planar3r_fict_j3.urdf": ("planar3r", PAPER_3R_FICTITIOUS),
+}
+"""File name in ``urdf/`` -> (bundled model, fictitious requests)."""
+
+
+def model_path(name: str) -> Path:
+    """Path of a bundled DH table, e.g. ``model_path("planar3r")``."""
+    path = MODELS_DIR / f"{name}.yaml"
+    if not path.exists():
+        known = ", ".join(sorted(p.stem for p in MODELS_DIR.glob("*.yaml")))
+        raise FileNotFoundError(f"no bundled model '{name}' (bundled: {known})")
+    return path
+
+
+def bundled_table(name: str) -> DHTable:
+    """Load a bundled DH table."""
+    return load_table(model_path(name))
+
+
+def bundled_urdf_texts() -> dict[str, str]:
+    """The text every file in ``urdf/`` must have (file name -> URDF)."""
+    from .fictitious import extend
+
+    out = {}
+    for filename, (model, requests) in BUNDLED_URDFS.items():
+        table = bundled_table(model)
+        if requests:
+            table = extend(table, requests)
+        out[filename] = table_to_urdf_string(table)
+    return out
