@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from .dh import DHTable, load_table
+from .dynamics import JointTerms
 from .exceptions import ConversionError, ModelError
 from .fictitious import (
     ConstraintRow,
@@ -72,11 +73,8 @@ class RobotModel:
         fictitious: Fictitious rows (velocity index, joint measured, component).
         sites: Reporting frames of the joints whose loads are measured, by joint name.
         table: The (possibly extended) DH table, if the model came from one.
-        damping: Viscous damping per joint [N m s/rad], shape (nv,).
-        stiffness: Stiffness per joint [N m/rad], shape (nv,).
-        rest: Rest position of the stiffness [rad or m], shape (nv,).
-        coulomb: Coulomb friction level [N m], shape (nv,).
-        coulomb_velocity: Smoothing velocity of the Coulomb friction [rad/s], shape (nv,).
+        joint_terms: Passive joint torques T(q, q') (damping, stiffness, Coulomb), or
+            ``None`` when the model has none.
     """
 
     model: pin.Model
@@ -88,11 +86,7 @@ class RobotModel:
     fictitious: tuple[ConstraintRow, ...] = ()
     sites: dict[str, ConstraintSite] = field(default_factory=dict)
     table: DHTable | None = None
-    damping: np.ndarray | None = None
-    stiffness: np.ndarray | None = None
-    rest: np.ndarray | None = None
-    coulomb: np.ndarray | None = None
-    coulomb_velocity: np.ndarray | None = None
+    joint_terms: JointTerms | None = None
 
     @property
     def nv(self) -> int:
@@ -120,6 +114,21 @@ class RobotModel:
             hint = f" (did you mean '{close[0]}'?)" if close else ""
             raise ModelError(f"no link or frame '{name}' in model '{self.model.name}'{hint}")
         return self.model.getFrameId(name)
+
+    def site(self, joint: str, frame: str = "child") -> ConstraintSite:
+        """Reporting frame of a real joint: its fictitious site, or one made from the table.
+
+        Raises:
+            ModelError: Unknown joint, or a URDF model without a site for it.
+        """
+        if joint in self.sites and self.sites[joint].frame == frame:
+            return self.sites[joint]
+        self.velocity_index(joint)
+        if self.table is None:
+            raise ModelError(f"joint {joint}: no reporting frame known (add fictitious "
+                             "joints to the URDF first)")
+        # Fictitious rows measure in their own frame only, so another frame gets none.
+        return dh_site(self.table, joint, frame)
 
     def velocity_index(self, joint: str) -> int:
         """Velocity index of a joint by name; :class:`ModelError` if unknown."""
@@ -172,11 +181,13 @@ def model_from_table(table: DHTable,
 
     effort = np.array([j.effort if j.effort is not None else np.inf for j in table.joints])
     rows = tuple(constraint_map(table))
+    terms = JointTerms(len(table.joints), damping=arr("damping"), stiffness=arr("stiffness"),
+                       q_rest=arr("rest"), coulomb=arr("coulomb"),
+                       coulomb_velocity=arr("coulomb_velocity"))
     return RobotModel(
         model=model, urdf=urdf, names=names, lower=arr("lower"), upper=arr("upper"),
         effort=effort, fictitious=rows, sites=_dh_sites(table, rows), table=table,
-        damping=arr("damping"), stiffness=arr("stiffness"), rest=arr("rest"),
-        coulomb=arr("coulomb"), coulomb_velocity=arr("coulomb_velocity"),
+        joint_terms=terms if not terms.is_zero else None,
     )
 
 
@@ -184,15 +195,21 @@ def _dh_sites(table: DHTable, rows: Sequence[ConstraintRow]) -> dict[str, Constr
     sites: dict[str, ConstraintSite] = {}
     for joint_name in dict.fromkeys(r.joint for r in rows):
         mine = tuple(r for r in rows if r.joint == joint_name)
-        index = table.index(joint_name)
-        start = min(index, *(r.row for r in mine))
-        parent_frame = "base_link" if start == 0 else table.link_name(start - 1)
-        joint = table.joints[index]
-        sites[joint_name] = ConstraintSite(
-            joint=joint_name, index=index, joint_type=joint.type, frame=mine[0].frame,
-            parent_frame=parent_frame,
-            offset=pin.SE3(reporting_offset(table.convention, joint)), rows=mine)
+        sites[joint_name] = dh_site(table, joint_name, mine[0].frame, mine)
     return sites
+
+
+def dh_site(table: DHTable, joint_name: str, frame: str = "child",
+            rows: tuple[ConstraintRow, ...] = ()) -> ConstraintSite:
+    """Reporting frame of any real joint of a DH table (with or without fictitious rows)."""
+    index = table.index(joint_name)
+    start = table.group_owner().index(joint_name)  # first row of the joint's group
+    parent_frame = "base_link" if start == 0 else table.link_name(start - 1)
+    joint = table.joints[index]
+    return ConstraintSite(
+        joint=joint_name, index=index, joint_type=joint.type, frame=frame,
+        parent_frame=parent_frame,
+        offset=pin.SE3(reporting_offset(table.convention, joint)), rows=rows)
 
 
 def model_from_urdf(path: str | Path) -> RobotModel:

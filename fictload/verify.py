@@ -1,0 +1,283 @@
+"""Verification of constraint loads against independent oracles (``fictload verify``).
+
+For a motion of the real joints, five checks, each returning a :class:`Check` with the
+measured error and its tolerance:
+
+(a) ``torques``: inverse dynamics of the original model gives the same real-joint torques
+    as the extended model (fictitious joints at zero);
+(b) ``oracle``: the fictitious joints' forces equal the projection of Pinocchio's
+    ``data.f`` of the *original* model (the wrench the parent exerts on the child) onto
+    the fictitious axes, to 1e-9 relative;
+(c) ``replay``: integrating the original model's forward dynamics (ABA, scipy's adaptive
+    integrator) under the computed torques and loads reproduces q(t) from the initial
+    state;
+(d) ``balance``: the constraint wrench balances the subtree beyond the joint — gravity,
+    external loads and the rate of change of the subtree's momentum, summed body by body;
+(e) ``dae``: the paper's index-1 DAE (eq. 24) solved directly on the extended model —
+    mass matrix bordered by the fictitious constraint Jacobian ``[0 I]`` — returns the
+    motion's accelerations and multipliers ``lambda = -tau_fict``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import solve_ivp
+
+from .constraints import COMPONENT_INDEX, ConstraintLoadSolver
+from .dynamics import InverseDynamics
+from .loads import ExternalLoad
+from .model import RobotModel
+
+MotionFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
+"""Motion of the real joints: times (N,) [s] -> q, q', q'' each (N, n)."""
+
+
+@dataclass(frozen=True)
+class Check:
+    """Outcome of one verification check.
+
+    Attributes:
+        name: Short name (``torques``, ``oracle``, ``replay``, ``balance``, ``dae``).
+        passed: Whether ``error <= tolerance``.
+        error: Measured error (relative unless ``unit`` says otherwise).
+        tolerance: Threshold.
+        unit: What ``error`` measures.
+        detail: One line for people.
+    """
+
+    name: str
+    passed: bool
+    error: float
+    tolerance: float
+    unit: str
+    detail: str
+
+    def line(self) -> str:
+        """``PASS oracle   1.2e-14 <= 1e-09 relative ...``."""
+        flag = "PASS" if self.passed else "FAIL"
+        return (f"{flag} {self.name:<8} {self.error:9.2e} <= {self.tolerance:.0e} "
+                f"{self.unit}: {self.detail}")
+
+
+def _relative(err: np.ndarray, ref: np.ndarray) -> float:
+    return float(np.abs(err).max() / max(1.0, float(np.abs(ref).max())))
+
+
+def embed(robot: RobotModel, x: np.ndarray) -> np.ndarray:
+    """Real-joint values (N, n) -> full vectors (N, nv) with fictitious entries zero."""
+    out = np.zeros((x.shape[0], robot.nv))
+    out[:, robot.real_indices] = x
+    return out
+
+
+class Verifier:
+    """Runs the checks for one original model and its extension.
+
+    Args:
+        original: Model without fictitious joints.
+        extended: The same chain with fictitious joints.
+        loads: External loads (link names common to both models).
+    """
+
+    def __init__(self, original: RobotModel, extended: RobotModel,
+                 loads: Iterable[ExternalLoad] = ()) -> None:
+        if len(original.real_indices) != len(extended.real_indices):
+            raise ValueError("original and extended models have different real joints")
+        self.original, self.extended = original, extended
+        self.loads = tuple(loads)
+        self.dyn0 = InverseDynamics(original.model, self.loads, original.joint_terms)
+        self.dyn1 = InverseDynamics(extended.model, self.loads, extended.joint_terms)
+
+    def run(self, motion: MotionFn, duration: float, samples: int = 41,
+            replay: bool = True) -> list[Check]:
+        """All checks on ``samples`` uniform times over ``[0, duration]``."""
+        t = np.linspace(0.0, duration, samples)
+        q, v, a = motion(t)
+        checks = [self.torques(q, v, a), self.oracle(q, v, a), self.balance(q, v, a),
+                  self.dae(q, v, a)]
+        if replay:
+            checks.insert(2, self.replay(motion, duration))
+        return checks
+
+    def torques(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
+        """(a) Real-joint torques of the original and the extended model agree."""
+        tau0 = self.dyn0.torques(q, v, a)
+        tau1 = self.dyn1.torques(embed(self.extended, q), embed(self.extended, v),
+                                 embed(self.extended, a))[:, self.extended.real_indices]
+        err = _relative(tau1 - tau0, tau0)
+        return Check("torques", err <= 1e-9, err, 1e-9, "relative",
+                     f"max |tau| {np.abs(tau0).max():.6g} N m over {len(q)} samples")
+
+    def oracle(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
+        """(b) Fictitious forces equal the original model's ``data.f`` projected on J."""
+        ext, orig = self.extended, self.original
+        got = ConstraintLoadSolver(ext, self.loads).solve(
+            embed(ext, q), embed(ext, v), embed(ext, a))
+        oracle = ConstraintLoadSolver(orig, self.loads)
+        worst, scale = 0.0, 1.0
+        for name, loads in got.items():
+            ref_w = oracle.solve(q, v, a, joints=[name], frame=loads.frame)[name].wrench
+            cols = [COMPONENT_INDEX[c] for c in loads.components]
+            worst = max(worst, float(np.abs(loads.values - ref_w[:, cols]).max()))
+            scale = max(scale, float(np.abs(ref_w).max()))
+        err = worst / scale
+        return Check("oracle", err <= 1e-9, err, 1e-9, "relative",
+                     f"{sum(len(g.components) for g in got.values())} components at "
+                     f"{', '.join(got)}; largest load {scale:.6g}")
+
+    def replay(self, motion: MotionFn, duration: float, segments: int = 20) -> Check:
+        """(c) Forward dynamics of the original model under the computed torques."""
+        robot, dyn = self.original, self.dyn0
+        model, data = robot.model, robot.model.createData()
+        n = robot.nv
+
+        def torque_at(t: float) -> np.ndarray:
+            q, v, a = motion(np.array([t]))
+            return dyn.torques(q, v, a)[0]
+
+        def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            q, v = x[:n], x[n:]
+            # tau = M a + b + G - J^T F + T  =>  M a + b + G = tau - external - T.
+            passive = dyn.split(q[None], v[None], np.zeros((1, n)))
+            drive = torque_at(t) - passive.external[0] - passive.joint[0]
+            return np.concatenate([v, pin.aba(model, data, q, v, drive)])
+
+        # Open-loop forward dynamics is unstable (a large world-fixed pull acts as a negative
+        # stiffness: growth rates of tens per second), so a single 2 s replay amplifies
+        # round-off by e^60. Replay each sample interval from the reference state instead
+        # (multiple shooting) and report the worst end-of-interval error.
+        edges = np.linspace(0.0, duration, segments + 1)
+        q_ref, v_ref, _ = motion(edges)
+        worst, evaluations = 0.0, 0
+        for k in range(segments):
+            sol = solve_ivp(rhs, (edges[k], edges[k + 1]), np.concatenate([q_ref[k], v_ref[k]]),
+                            method="DOP853", rtol=1e-11, atol=1e-11)
+            evaluations += sol.nfev
+            if not sol.success:
+                return Check("replay", False, float("inf"), 1e-6, "rad",
+                             f"integrator failed on [{edges[k]:g}, {edges[k + 1]:g}] s: "
+                             f"{sol.message}")
+            worst = max(worst, float(np.abs(sol.y[:n, -1] - q_ref[k + 1]).max()))
+        return Check("replay", worst <= 1e-6, worst, 1e-6, "rad (max |q_replay - q|)",
+                     f"ABA + DOP853 (rtol 1e-11) over {segments} intervals of "
+                     f"{duration / segments:.3g} s, each from the reference state; "
+                     f"{evaluations} evaluations")
+
+    def balance(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
+        """(d) Constraint wrench = subtree momentum rate - gravity - external loads."""
+        ext = self.extended
+        got = ConstraintLoadSolver(ext, self.loads).solve(
+            embed(ext, q), embed(ext, v), embed(ext, a))
+        worst, scale = 0.0, 1.0
+        for name, loads in got.items():
+            expected = self._subtree_wrench(name, embed(ext, q), embed(ext, v), embed(ext, a),
+                                            loads.frames)
+            worst = max(worst, float(np.abs(loads.wrench_world - expected).max()))
+            scale = max(scale, float(np.abs(expected).max()))
+        err = worst / scale
+        return Check("balance", err <= 1e-9, err, 1e-9, "relative",
+                     "Newton-Euler of the subtree, body by body, in world axes")
+
+    def _subtree_wrench(self, joint: str, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                        frames: np.ndarray) -> np.ndarray:
+        """World-axis wrench at J's origin that the parent must apply to the subtree."""
+        robot = self.extended
+        model, data = robot.model, robot.model.createData()
+        site = robot.sites[joint]
+        first = min([site.index, *(r.row for r in site.rows)])
+        root = model.getJointId(robot.names[first])
+        bodies = [j for j in range(1, model.njoints) if root in _ancestors(model, j)]
+        gravity = model.gravity.linear
+        out = np.empty((len(q), 6))
+        for k in range(len(q)):
+            pin.forwardKinematics(model, data, q[k], v[k], a[k])
+            pin.updateFramePlacements(model, data)
+            origin = frames[k, :3, 3]
+            total = np.zeros(6)
+            for j in bodies:
+                inertia, pose = model.inertias[j], data.oMi[j]
+                vel, acc = data.v[j], data.a[j]
+                # Momentum rate of body j in its joint frame, minus its weight.
+                rate = inertia * acc + vel.cross(inertia * vel)
+                weight = pin.Force(pose.rotation.T @ (inertia.mass * gravity),
+                                   np.zeros(3))
+                weight = pin.Force(weight.linear,
+                                   np.cross(inertia.lever, weight.linear))
+                total += _world_at(pose, rate - weight, origin)
+            for load in self.dyn1.loads:
+                if load.joint_id in bodies:
+                    pose = data.oMi[load.joint_id]
+                    if load.world_fixed:
+                        f_local = pose.rotation.T @ load.force_local
+                        m_local = pose.rotation.T @ load.moment_local
+                    else:
+                        f_local, m_local = load.force_local, load.moment_local
+                    wrench = pin.Force(f_local, np.cross(load.point_in_joint, f_local) + m_local)
+                    total -= _world_at(pose, wrench, origin)
+            out[k] = total
+        return out
+
+    def dae(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
+        """(e) Index-1 DAE (eq. 24) on the extended model returns q'' and lambda."""
+        ext = self.extended
+        model, data = ext.model, ext.model.createData()
+        fict, real = ext.fictitious_indices, ext.real_indices
+        Q, V, A = embed(ext, q), embed(ext, v), embed(ext, a)
+        tau = self.dyn1.torques(Q, V, A)
+        passive = self.dyn1.split(Q, V, np.zeros_like(A))
+        phi = np.zeros((len(fict), ext.nv))
+        phi[np.arange(len(fict)), fict] = 1.0
+        worst_a, worst_l, scale_l = 0.0, 0.0, 1.0
+        for k in range(len(q)):
+            mass = pin.crba(model, data, Q[k])
+            mass = np.triu(mass) + np.triu(mass, 1).T
+            bias = passive.gravity[k] + passive.external[k] + passive.joint[k] + \
+                (pin.nonLinearEffects(model, data, Q[k], V[k]) - passive.gravity[k])
+            actuated = np.zeros(ext.nv)
+            actuated[real] = tau[k, real]  # no actuator at the fictitious joints
+            kkt = np.block([[mass, phi.T], [phi, np.zeros((len(fict), len(fict)))]])
+            # Phi is constant, so d/dt(Phi) q' = 0: the lower right-hand side is zero.
+            sol = np.linalg.solve(kkt, np.concatenate([actuated - bias, np.zeros(len(fict))]))
+            worst_a = max(worst_a, float(np.abs(sol[:ext.nv] - A[k]).max()))
+            worst_l = max(worst_l, float(np.abs(sol[ext.nv:] + tau[k, fict]).max()))
+            scale_l = max(scale_l, float(np.abs(tau[k, fict]).max()))
+        err = max(worst_a / max(1.0, float(np.abs(A).max())), worst_l / scale_l)
+        return Check("dae", err <= 1e-8, err, 1e-8, "relative",
+                     f"KKT solve: max |q'' error| {worst_a:.2e}, max |lambda + tau_fict| "
+                     f"{worst_l:.2e}")
+
+
+def _ancestors(model: pin.Model, joint: int) -> set[int]:
+    out = set()
+    while joint > 0:
+        out.add(joint)
+        joint = model.parents[joint]
+    return out
+
+
+def _world_at(pose: pin.SE3, wrench: pin.Force, origin: np.ndarray) -> np.ndarray:
+    """A local wrench as world-axis components with the moment about ``origin``."""
+    world = pose.act(wrench)  # world frame, moment about the world origin
+    return np.concatenate([world.linear, world.angular - np.cross(origin, world.linear)])
+
+
+def sine_motion(lower: np.ndarray, upper: np.ndarray, duration: float,
+                seed: int = 0) -> MotionFn:
+    """A smooth test motion inside the joint limits: ``q = c + A sin(w t + p)``."""
+    rng = np.random.default_rng(seed)
+    lo, hi = np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
+    centre = (lo + hi) / 2 + rng.uniform(-0.1, 0.1, len(lo)) * (hi - lo)
+    amp = 0.25 * (hi - lo) * rng.uniform(0.3, 1.0, len(lo))
+    omega = 2 * np.pi / duration * rng.uniform(0.5, 1.5, len(lo))
+    phase = rng.uniform(0, 2 * np.pi, len(lo))
+
+    def motion(t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        arg = omega * np.asarray(t)[:, None] + phase
+        return (centre + amp * np.sin(arg), amp * omega * np.cos(arg),
+                -amp * omega**2 * np.sin(arg))
+
+    return motion
