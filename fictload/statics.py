@@ -1,0 +1,205 @@
+"""Static analysis along a path: load-aware inverse kinematics and torque-limit margins.
+
+Used for the planner's automatic initial guess and by ``fictload check``: at each path
+point, over the configurations that put the end effector on it,
+
+* :meth:`StaticAnalysis.ik` finds the one with the smallest static torques (gravity and
+  external loads, relative to the actuator limits) — a load-effective posture;
+* :meth:`StaticAnalysis.margin` finds the best achievable static torque-limit margin
+  ``s = min_i (1 - |tau_i| / tau_max_i)``. A negative best margin means no posture on the
+  path can hold the loads: the task is infeasible there, whatever the motion. Inertia
+  only adds to the static torques on average, so this is a necessary condition.
+
+Both are small smooth NLPs solved by scipy's SLSQP from several deterministic starts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import minimize
+
+from .dynamics import InverseDynamics
+from .loads import ExternalLoad
+from .model import RobotModel
+
+
+@dataclass(frozen=True)
+class Margin:
+    """Best static torque-limit margin at one path point.
+
+    Attributes:
+        margin: ``min_i (1 - |tau_i| / tau_max_i)`` at the best posture (negative:
+            infeasible; -0.01 means 1 % over a limit).
+        joint: The joint that binds at that posture.
+        q: The posture (real joints), shape (n,).
+        tau: Its static torques (real joints) [N m], shape (n,).
+        position_error: Distance of the end effector from the point [m].
+    """
+
+    margin: float
+    joint: str
+    q: np.ndarray
+    tau: np.ndarray
+    position_error: float
+
+
+class StaticAnalysis:
+    """Static torques and end-effector kinematics of the real joints of a model.
+
+    Args:
+        robot: The model (fictitious joints are held at zero).
+        loads: External loads.
+        frame: End-effector link.
+        point: Point on it [m], shape (3,).
+        effort: Torque limits per joint, ``inf`` for none, shape (nv,).
+    """
+
+    def __init__(self, robot: RobotModel, loads: tuple[ExternalLoad, ...], frame: str,
+                 point: np.ndarray, effort: np.ndarray) -> None:
+        self.robot = robot
+        self.real = robot.real_indices
+        self.dynamics = InverseDynamics(robot.model, loads, robot.joint_terms)
+        self.frame = robot.frame_id(frame)
+        self.point = np.asarray(point, dtype=float)
+        self.data = robot.model.createData()
+        effort = np.asarray(effort, dtype=float)[self.real]
+        self.limited = np.isfinite(effort)
+        # Joints without a limit are weighted by the largest limit (or 1 N m).
+        finite = effort[self.limited]
+        self.scale = np.where(self.limited, effort, finite.max() if finite.size else 1.0)
+        self.lower = np.maximum(robot.lower[self.real], -10 * np.pi)
+        self.upper = np.minimum(robot.upper[self.real], 10 * np.pi)
+        self.axes = self._task_axes()
+
+    def full(self, q_real: np.ndarray) -> np.ndarray:
+        """Real-joint values -> full configuration with fictitious joints at zero."""
+        out = np.zeros(self.robot.nv)
+        out[self.real] = q_real
+        return out
+
+    def position(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """End-effector point [m] (3,) and its Jacobian w.r.t. the real joints (3, n)."""
+        model, data = self.robot.model, self.data
+        q = self.full(q_real)
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, self.frame)
+        pose = data.oMf[self.frame]
+        lever = pose.rotation @ self.point
+        jac = pin.getFrameJacobian(model, data, self.frame, pin.LOCAL_WORLD_ALIGNED)
+        jac = jac.reshape(6, model.nv)
+        cross = np.array([[0, -lever[2], lever[1]], [lever[2], 0, -lever[0]],
+                          [-lever[1], lever[0], 0]])
+        jp = jac[:3] - cross @ jac[3:]
+        return pose.translation + lever, jp[:, self.real]
+
+    def _task_axes(self) -> np.ndarray:
+        """World axes along which the end effector can move at all (planar arms: 2)."""
+        rng = np.random.default_rng(0)
+        rows = np.zeros(3)
+        for _ in range(5):
+            q = rng.uniform(np.maximum(self.lower, -np.pi), np.minimum(self.upper, np.pi))
+            rows += np.abs(self.position(q)[1]).sum(axis=1)
+        return np.flatnonzero(rows > 1e-9)
+
+    def static_torque(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Static torques (real joints) [N m] (n,) and d tau / d q_real (n, n)."""
+        q = self.full(q_real)[None]
+        zero = np.zeros_like(q)
+        d = self.dynamics.derivatives(q, zero, zero)
+        real = self.real
+        return d.tau[0, real], d.dtau_dq[0][np.ix_(real, real)]
+
+    def _equality(self, target: np.ndarray):
+        axes = self.axes
+
+        def fun(z: np.ndarray) -> np.ndarray:
+            return (self.position(z[:len(self.real)])[0] - target)[axes]
+
+        def jac(z: np.ndarray) -> np.ndarray:
+            out = np.zeros((len(axes), len(z)))
+            out[:, :len(self.real)] = self.position(z[:len(self.real)])[1][axes]
+            return out
+
+        return {"type": "eq", "fun": fun, "jac": jac}
+
+    def ik(self, target: np.ndarray, seeds: list[np.ndarray],
+           previous: np.ndarray | None = None, smoothness: float = 1e-3) -> np.ndarray:
+        """Posture on ``target`` with the smallest relative static torques.
+
+        Minimises ``sum (tau_i / tau_max_i)^2 + smoothness * |q - previous|^2``.
+        """
+        def objective(q: np.ndarray) -> tuple[float, np.ndarray]:
+            tau, dtau = self.static_torque(q)
+            rel = tau / self.scale
+            value = float(rel @ rel)
+            grad = 2 * (rel / self.scale) @ dtau
+            if previous is not None:
+                diff = q - previous
+                value += smoothness * float(diff @ diff)
+                grad = grad + 2 * smoothness * diff
+            return value, grad
+
+        best, best_value = None, np.inf
+        for seed in seeds:
+            res = minimize(objective, np.clip(seed, self.lower, self.upper), jac=True,
+                           method="SLSQP", bounds=list(zip(self.lower, self.upper, strict=True)),
+                           constraints=[self._equality(target)],
+                           options={"maxiter": 200, "ftol": 1e-12})
+            error = np.linalg.norm(self.position(res.x)[0] - target)
+            if error < 1e-6 and res.fun < best_value:
+                best, best_value = res.x, res.fun
+        if best is None:
+            return None
+        return best
+
+    def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin:
+        """Best static torque-limit margin over postures on ``target``."""
+        n = len(self.real)
+        limited = np.flatnonzero(self.limited)
+
+        def neg_margin(z: np.ndarray) -> tuple[float, np.ndarray]:
+            grad = np.zeros_like(z)
+            grad[-1] = -1.0
+            return -z[-1], grad
+
+        def limits(z: np.ndarray) -> np.ndarray:
+            tau = self.static_torque(z[:n])[0][limited] / self.scale[limited]
+            return np.concatenate([1 - z[-1] - tau, 1 - z[-1] + tau])
+
+        def limits_jac(z: np.ndarray) -> np.ndarray:
+            dtau = self.static_torque(z[:n])[1][limited] / self.scale[limited, None]
+            ones = np.ones((len(limited), 1))
+            return np.vstack([np.hstack([-dtau, -ones]), np.hstack([dtau, -ones])])
+
+        best: Margin | None = None
+        for seed in seeds:
+            q0 = np.clip(seed, self.lower, self.upper)
+            tau0 = self.static_torque(q0)[0][limited] / self.scale[limited]
+            z0 = np.append(q0, 1 - np.abs(tau0).max(initial=0.0))
+            res = minimize(neg_margin, z0, jac=True, method="SLSQP",
+                           bounds=[*zip(self.lower, self.upper, strict=True), (-10, 1)],
+                           constraints=[self._equality(target),
+                                        {"type": "ineq", "fun": limits, "jac": limits_jac}],
+                           options={"maxiter": 300, "ftol": 1e-12})
+            q = res.x[:n]
+            tau = self.static_torque(q)[0]
+            ratio = np.where(self.limited, np.abs(tau) / self.scale, 0.0)
+            error = float(np.linalg.norm(self.position(q)[0] - target))
+            found = Margin(margin=float(1 - ratio.max()),
+                           joint=self.robot.names[self.real[int(ratio.argmax())]],
+                           q=q, tau=tau, position_error=error)
+            if error < 1e-6 and (best is None or found.margin > best.margin):
+                best = found
+        if best is None:
+            raise ValueError("no posture reaches the point")
+        return best
+
+    def seeds(self, count: int = 8, rng_seed: int = 0) -> list[np.ndarray]:
+        """Deterministic starting postures inside the joint limits."""
+        rng = np.random.default_rng(rng_seed)
+        lo, hi = np.maximum(self.lower, -np.pi), np.minimum(self.upper, np.pi)
+        mid = np.clip(np.zeros(len(lo)), lo, hi)
+        return [mid, *(rng.uniform(lo, hi) for _ in range(count - 1))]

@@ -1,0 +1,440 @@
+"""Motion-planning task files (YAML): what to plan, validated against the model.
+
+A task names a model (DH table or URDF), optional fictitious joints, the duration and
+time samples, the B-spline, the cost, the end-effector path and tolerance, external
+loads and torque limits. :func:`load_task` validates it and raises
+:class:`~fictload.exceptions.TaskError` naming the file and the field; links and joints
+are checked against the model in :mod:`fictload.planner`.
+
+Paths in the task file are relative to the task file.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .dh import _did_you_mean, read_structured_file
+from .exceptions import ExtensionError, TableError, TaskError
+from .fictitious import FictitiousRequest, request_from_dict
+from .loads import ExternalLoad
+
+TIMINGS = ("quintic", "cubic", "linear", "free")
+QUADRATURES = ("trapezoid", "simpson")
+COSTS = ("energy", "metabolic")
+SOLVERS = ("sqp", "slsqp")
+HESSIANS = ("gauss_newton", "bfgs")
+
+
+@dataclass(frozen=True, eq=False)
+class Path3D:
+    """End-effector path: a polyline through ``points`` with a timing law.
+
+    Attributes:
+        points: Waypoints in the world frame [m], shape (m, 3), m >= 2 (a line: 2).
+        timing: ``quintic`` | ``cubic`` | ``linear`` (progress s(u) along the polyline's
+            length, u = t / duration) or ``free`` (only the distance to the polyline is
+            bounded; the first and last points are fixed at t = 0 and t = duration).
+        tolerance: Allowed distance epsilon [m] (eq. 16).
+    """
+
+    points: np.ndarray
+    timing: str = "quintic"
+    tolerance: float = 1e-3
+
+    @property
+    def lengths(self) -> np.ndarray:
+        """Cumulative arc length at each waypoint [m], shape (m,)."""
+        seg = np.linalg.norm(np.diff(self.points, axis=0), axis=1)
+        return np.concatenate([[0.0], np.cumsum(seg)])
+
+    def progress(self, u: np.ndarray) -> np.ndarray:
+        """Timing law s(u) in [0, 1] for u in [0, 1] (``free`` uses quintic as a guess)."""
+        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+        if self.timing == "linear":
+            return u
+        if self.timing == "cubic":
+            return 3 * u**2 - 2 * u**3
+        return 10 * u**3 - 15 * u**4 + 6 * u**5
+
+    def at(self, u: np.ndarray) -> np.ndarray:
+        """Path points at normalised times u (N,), shape (N, 3)."""
+        arc = self.lengths
+        s = self.progress(u) * arc[-1]
+        return np.stack([np.interp(s, arc, self.points[:, k]) for k in range(3)], axis=1)
+
+
+@dataclass(frozen=True)
+class Orientation:
+    """Keep an axis of the end-effector frame along a world direction (paper 4.3 (3)).
+
+    Attributes:
+        axis: ``x`` | ``y`` | ``z`` axis of the end-effector link frame.
+        direction: World direction (unit), shape (3,).
+        tolerance: Allowed angle between them [rad].
+    """
+
+    axis: str
+    direction: tuple[float, float, float]
+    tolerance: float
+
+
+@dataclass(frozen=True)
+class MetabolicCost:
+    """Eq. 12: integral of sum |tau q'| + h_i |tau| + basal, with |x| ~ sqrt(x^2 + s^2).
+
+    Attributes:
+        maintenance_heat: h_i per real joint [1/s... dimensionless rate per N m], or
+            ``None`` for ``scale / effort_i`` (the paper: h inversely proportional to the
+            torque limit).
+        scale: Numerator of the default h_i = scale / effort_i [W / (N m) * N m].
+        basal: Basal metabolic rate B' [W] (a constant: it does not change the optimum).
+        smoothing: s of the smoothed absolute value [W or N m].
+    """
+
+    maintenance_heat: tuple[float, ...] | None = None
+    scale: float = 1.0
+    basal: float = 0.0
+    smoothing: float = 1e-2
+
+
+@dataclass(frozen=True)
+class TorqueCurve:
+    """Eq. 14 torque–speed curve of one actuator: the limit falls linearly with speed.
+
+    ``tau_U(q') = stall * (1 - max(q', 0) / speed)`` and
+    ``tau_L(q') = -stall * (1 - max(-q', 0) / speed)``: motoring quadrants lose torque,
+    braking ones keep the stall torque.
+
+    Attributes:
+        stall: Torque at zero speed [N m].
+        speed: No-load speed [rad/s].
+    """
+
+    stall: float
+    speed: float
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """How to solve the transcribed problem.
+
+    Attributes:
+        name: ``sqp`` (ours, ProxSuite QPs) or ``slsqp`` (scipy baseline).
+        max_iter: Iteration limit.
+        tolerance: KKT (optimality) tolerance, relative.
+        feasibility: Constraint-violation tolerance (on scaled constraints).
+        hessian: ``gauss_newton`` (energy cost only) or ``bfgs``.
+    """
+
+    name: str = "sqp"
+    max_iter: int = 200
+    tolerance: float = 1e-6
+    feasibility: float = 1e-6
+    hessian: str = "gauss_newton"
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A validated planning task.
+
+    Attributes:
+        model: Path of the DH table or URDF.
+        fictitious: Fictitious-joint requests.
+        duration: Duration [s].
+        samples: Time samples (endpoints included).
+        quadrature: ``trapezoid`` | ``simpson``.
+        degree: B-spline degree.
+        control_points: B-spline control points per joint.
+        rest_to_rest: Zero joint velocity at both ends.
+        cost: ``energy`` or ``metabolic``.
+        metabolic: Parameters of the metabolic cost.
+        end_effector: Link name of the end effector.
+        point: Point on that link [m], shape (3,).
+        path: End-effector path, or ``None``.
+        orientation: Orientation constraint, or ``None``.
+        loads: External loads.
+        torque_limits: ``"model"``, per-joint values by name, or ``None`` (no limits).
+        torque_curves: Torque–speed curves by joint name (override torque_limits).
+        initial_guess: ``"auto"`` or ``{"start": q0, "end": q1}`` over real joints.
+        constraint_load_limits: Per joint ``{"force": N, "moment": N m}`` magnitude bounds.
+        constraint_load_weight: Per joint weight w [1/N^2 * N^2 s...] of ∫|F_J|^2 dt in
+            the cost.
+        lock: URDF joints to lock (reduce the model).
+        solver: Solver options.
+        source: The task file.
+    """
+
+    model: Path
+    duration: float
+    samples: int = 41
+    fictitious: tuple[FictitiousRequest, ...] = ()
+    quadrature: str = "trapezoid"
+    degree: int = 3
+    control_points: int = 13
+    rest_to_rest: bool = True
+    cost: str = "energy"
+    metabolic: MetabolicCost = field(default_factory=MetabolicCost)
+    end_effector: str | None = None
+    point: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    path: Path3D | None = None
+    orientation: Orientation | None = None
+    loads: tuple[ExternalLoad, ...] = ()
+    torque_limits: str | dict[str, float] | None = "model"
+    torque_curves: dict[str, TorqueCurve] = field(default_factory=dict)
+    initial_guess: str | dict[str, tuple[float, ...]] = "auto"
+    constraint_load_limits: dict[str, dict[str, float]] = field(default_factory=dict)
+    constraint_load_weight: dict[str, float] = field(default_factory=dict)
+    lock: tuple[str, ...] = ()
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    source: Path | None = None
+
+    def with_changes(self, **changes: Any) -> Task:
+        """Copy with some fields changed."""
+        return replace(self, **changes)
+
+
+_TASK_KEYS = {"model", "fictitious", "duration", "samples", "quadrature", "spline",
+              "rest_to_rest", "cost", "end_effector", "path", "orientation", "loads",
+              "torque_limits", "initial_guess", "solver", "constraint_load_limits",
+              "constraint_load_weight", "lock", "description"}
+
+
+class _TaskReader:
+    def __init__(self, source: str, base: Path) -> None:
+        self.source = source
+        self.base = base
+
+    def fail(self, fld: str, reason: str) -> TaskError:
+        return TaskError(f"{self.source}: field '{fld}': {reason}")
+
+    def keys(self, data: Any, allowed: set[str], fld: str) -> Mapping[str, Any]:
+        if not isinstance(data, Mapping):
+            raise self.fail(fld, f"expected a mapping, got {data!r}")
+        for key in data:
+            if key not in allowed:
+                raise self.fail(f"{fld}.{key}" if fld else str(key),
+                                f"unknown key{_did_you_mean(str(key), sorted(allowed))}")
+        return data
+
+    def number(self, value: Any, fld: str, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or \
+                not math.isfinite(value):
+            raise self.fail(fld, f"expected a finite number, got {value!r}")
+        if positive and value <= 0:
+            raise self.fail(fld, f"expected a positive number, got {value}")
+        return float(value)
+
+    def integer(self, value: Any, fld: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+            raise self.fail(fld, f"expected an integer >= {minimum}, got {value!r}")
+        return value
+
+    def vector(self, value: Any, fld: str, n: int = 3) -> tuple[float, ...]:
+        if not isinstance(value, list | tuple) or len(value) != n:
+            raise self.fail(fld, f"expected a list of {n} numbers, got {value!r}")
+        return tuple(self.number(v, fld) for v in value)
+
+    def choice(self, value: Any, options: Sequence[str], fld: str) -> str:
+        if value not in options:
+            raise self.fail(fld, f"expected one of {', '.join(options)}, got {value!r}"
+                            f"{_did_you_mean(str(value), options)}")
+        return value
+
+    def path(self, data: Any) -> Path3D:
+        d = self.keys(data, {"type", "from", "to", "points", "timing", "tolerance"}, "path")
+        kind = self.choice(d.get("type", "line"), ("line", "waypoints"), "path.type")
+        if kind == "line":
+            for key in ("from", "to"):
+                if key not in d:
+                    raise self.fail(f"path.{key}", "required for a line path")
+            points = np.array([self.vector(d["from"], "path.from"),
+                               self.vector(d["to"], "path.to")])
+        else:
+            raw = d.get("points")
+            if not isinstance(raw, list) or len(raw) < 2:
+                raise self.fail("path.points", "expected a list of at least 2 points [x, y, z]")
+            points = np.array([self.vector(p, f"path.points[{i}]") for i, p in enumerate(raw)])
+        if np.linalg.norm(np.diff(points, axis=0), axis=1).min() <= 0:
+            raise self.fail("path", "consecutive path points coincide")
+        return Path3D(points=points,
+                      timing=self.choice(d.get("timing", "quintic"), TIMINGS, "path.timing"),
+                      tolerance=self.number(d.get("tolerance", 1e-3), "path.tolerance", True))
+
+    def loads(self, data: Any) -> tuple[ExternalLoad, ...]:
+        if not isinstance(data, list):
+            raise self.fail("loads", "expected a list of loads")
+        out = []
+        for i, item in enumerate(data):
+            fld = f"loads[{i}]"
+            d = self.keys(item, {"link", "point", "force", "moment", "frame"}, fld)
+            if "link" not in d or not isinstance(d["link"], str):
+                raise self.fail(f"{fld}.link", "required: the link the load acts on")
+            frame = self.choice(d.get("frame", "world"), ("world", "local"), f"{fld}.frame")
+            out.append(ExternalLoad(d["link"],
+                                    point=self.vector(d.get("point", [0, 0, 0]), f"{fld}.point"),
+                                    force=self.vector(d.get("force", [0, 0, 0]), f"{fld}.force"),
+                                    moment=self.vector(d.get("moment", [0, 0, 0]),
+                                                       f"{fld}.moment"),
+                                    expressed_in=frame))
+        return tuple(out)
+
+    def cost(self, data: Any) -> tuple[str, MetabolicCost]:
+        if isinstance(data, str):
+            return self.choice(data, COSTS, "cost"), MetabolicCost()
+        d = self.keys(data, {"type", "maintenance_heat", "scale", "basal", "smoothing"}, "cost")
+        kind = self.choice(d.get("type", "energy"), COSTS, "cost.type")
+        heat = d.get("maintenance_heat")
+        if heat is not None:
+            if not isinstance(heat, list):
+                raise self.fail("cost.maintenance_heat", "expected a list, one per real joint")
+            heat = tuple(self.number(h, "cost.maintenance_heat") for h in heat)
+        return kind, MetabolicCost(
+            maintenance_heat=heat,
+            scale=self.number(d.get("scale", 1.0), "cost.scale", True),
+            basal=self.number(d.get("basal", 0.0), "cost.basal"),
+            smoothing=self.number(d.get("smoothing", 1e-2), "cost.smoothing", True))
+
+    def torque_limits(self, data: Any) -> tuple[Any, dict[str, TorqueCurve]]:
+        if data is None or data == "none":
+            return None, {}
+        if data == "model":
+            return "model", {}
+        if isinstance(data, Mapping) and "curves" in data:
+            d = self.keys(data, {"curves", "others"}, "torque_limits")
+            curves = {}
+            for name, c in self.keys(d["curves"], set(d["curves"]), "torque_limits.curves"
+                                     ).items():
+                cd = self.keys(c, {"stall", "speed"}, f"torque_limits.curves.{name}")
+                curves[str(name)] = TorqueCurve(
+                    self.number(cd.get("stall"), f"torque_limits.curves.{name}.stall", True),
+                    self.number(cd.get("speed"), f"torque_limits.curves.{name}.speed", True))
+            return d.get("others", "model"), curves
+        if isinstance(data, Mapping):
+            return {str(k): self.number(v, f"torque_limits.{k}", True)
+                    for k, v in data.items()}, {}
+        if isinstance(data, list):
+            return [self.number(v, "torque_limits", True) for v in data], {}
+        raise self.fail("torque_limits", "expected model, none, a list, a mapping joint: "
+                        "limit, or {curves: {joint: {stall, speed}}}")
+
+    def task(self, data: Any) -> Task:
+        d = self.keys(data, _TASK_KEYS, "")
+        for key in ("model", "duration"):
+            if key not in d:
+                raise self.fail(key, "required")
+        if not isinstance(d["model"], str):
+            raise self.fail("model", "expected a file path")
+        model = (self.base / d["model"]).resolve()
+        if not model.exists():
+            raise self.fail("model", f"file not found: {model}")
+        fict = d.get("fictitious") or []
+        if not isinstance(fict, list):
+            raise self.fail("fictitious", "expected a list of {at, components, frame}")
+        try:
+            requests = tuple(request_from_dict(item, f"{self.source}: fictitious[{i}]")
+                             for i, item in enumerate(fict))
+        except ExtensionError as exc:
+            raise TaskError(str(exc)) from None
+        spline = self.keys(d.get("spline", {}), {"degree", "control_points"}, "spline")
+        degree = self.integer(spline.get("degree", 3), "spline.degree", 1)
+        ncp = self.integer(spline.get("control_points", 13), "spline.control_points",
+                           degree + 1)
+        samples = self.integer(d.get("samples", 41), "samples", 3)
+        quad = self.choice(d.get("quadrature", "trapezoid"), QUADRATURES, "quadrature")
+        if quad == "simpson" and samples % 2 == 0:
+            raise self.fail("samples", f"simpson quadrature needs an odd number, got {samples}")
+        cost, metabolic = self.cost(d.get("cost", "energy"))
+        ee = d.get("end_effector")
+        ee_link, point = None, (0.0, 0.0, 0.0)
+        if ee is not None:
+            e = self.keys(ee, {"link", "point"}, "end_effector")
+            if not isinstance(e.get("link"), str):
+                raise self.fail("end_effector.link", "required: a link name")
+            ee_link = e["link"]
+            point = self.vector(e.get("point", [0, 0, 0]), "end_effector.point")
+        path = self.path(d["path"]) if d.get("path") is not None else None
+        if path is not None and ee_link is None:
+            raise self.fail("end_effector", "required when a path is given")
+        orientation = None
+        if d.get("orientation") is not None:
+            o = self.keys(d["orientation"], {"axis", "direction", "tolerance"}, "orientation")
+            direction = np.array(self.vector(o.get("direction"), "orientation.direction"))
+            if np.linalg.norm(direction) == 0:
+                raise self.fail("orientation.direction", "must be non-zero")
+            direction /= np.linalg.norm(direction)
+            orientation = Orientation(
+                self.choice(o.get("axis", "z"), ("x", "y", "z"), "orientation.axis"),
+                tuple(float(x) for x in direction),
+                self.number(o.get("tolerance", 0.01), "orientation.tolerance", True))
+        limits, curves = self.torque_limits(d.get("torque_limits", "model"))
+        guess = d.get("initial_guess", "auto")
+        if guess != "auto":
+            g = self.keys(guess, {"start", "end"}, "initial_guess")
+            guess = {}
+            for key in ("start", "end"):
+                if not isinstance(g.get(key), list):
+                    raise self.fail(f"initial_guess.{key}", "expected a list of joint values")
+                guess[key] = tuple(self.number(v, f"initial_guess.{key}") for v in g[key])
+        solver = self.keys(d.get("solver", {}), {"name", "max_iter", "tolerance",
+                                                 "feasibility", "hessian"}, "solver")
+        options = SolverOptions(
+            name=self.choice(solver.get("name", "sqp"), SOLVERS, "solver.name"),
+            max_iter=self.integer(solver.get("max_iter", 200), "solver.max_iter", 1),
+            tolerance=self.number(solver.get("tolerance", 1e-6), "solver.tolerance", True),
+            feasibility=self.number(solver.get("feasibility", 1e-6), "solver.feasibility",
+                                    True),
+            hessian=self.choice(solver.get("hessian", "gauss_newton"), HESSIANS,
+                                "solver.hessian"))
+        cl_limits = {}
+        for joint, spec in self.keys(d.get("constraint_load_limits", {}),
+                                     set(d.get("constraint_load_limits", {}) or {}),
+                                     "constraint_load_limits").items():
+            s = self.keys(spec, {"force", "moment"}, f"constraint_load_limits.{joint}")
+            cl_limits[str(joint)] = {k: self.number(v, f"constraint_load_limits.{joint}.{k}",
+                                                    True) for k, v in s.items()}
+        cl_weight = {str(j): self.number(w, f"constraint_load_weight.{j}", True)
+                     for j, w in self.keys(d.get("constraint_load_weight", {}),
+                                           set(d.get("constraint_load_weight", {}) or {}),
+                                           "constraint_load_weight").items()}
+        lock = d.get("lock", [])
+        if not isinstance(lock, list) or not all(isinstance(x, str) for x in lock):
+            raise self.fail("lock", "expected a list of joint names")
+        return Task(
+            model=model, duration=self.number(d["duration"], "duration", True),
+            samples=samples, fictitious=requests, quadrature=quad, degree=degree,
+            control_points=ncp,
+            rest_to_rest=bool(d.get("rest_to_rest", True)), cost=cost, metabolic=metabolic,
+            end_effector=ee_link, point=point, path=path, orientation=orientation,
+            loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
+            initial_guess=guess, constraint_load_limits=cl_limits,
+            constraint_load_weight=cl_weight, lock=tuple(lock), solver=options,
+            source=Path(self.source))
+
+
+def task_from_dict(data: Mapping[str, Any], base: Path = Path("."),
+                   source: str = "<task>") -> Task:
+    """Validate a parsed task mapping (paths relative to ``base``)."""
+    try:
+        return _TaskReader(source, base).task(data)
+    except ValueError as exc:  # ExternalLoad validation
+        raise TaskError(f"{source}: {exc}") from None
+
+
+def load_task(path: str | Path) -> Task:
+    """Load and validate a task file.
+
+    Raises:
+        TaskError: Missing file, bad syntax, unknown or mistyped fields.
+    """
+    path = Path(path)
+    try:
+        data = read_structured_file(path)
+    except TableError as exc:
+        raise TaskError(str(exc)) from None
+    return task_from_dict(data, path.parent, str(path))

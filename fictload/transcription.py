@@ -1,0 +1,411 @@
+"""Transcription of a planning task into a finite nonlinear program (paper sections 4, 5.2).
+
+Variables are the B-spline control points ``P`` (nc, nv) of every joint, fictitious
+ones included. As in the paper, fictitious control points are bounded to zero; a
+variable whose bounds coincide cannot move, so it is removed before the solver sees the
+problem (presolve). The solver's vector is ``x = P[:, free].reshape(-1)``
+(control-point-major: entry ``c * n_free + j`` is control point c of free joint j).
+
+At the N time samples ``t_k`` (endpoints included): ``q = B0 P``, ``q' = B1 P``,
+``q'' = B2 P``; torques and their exact derivatives come from
+:class:`~fictload.dynamics.InverseDynamics` and are chained through the basis matrices:
+``d tau_k / d P[c, j] = dtau/dq[:, j] B0[k, c] + dtau/dq'[:, j] B1[k, c] +
+dtau/dq''[:, j] B2[k, c]``.
+
+Cost (real joints only): ``energy`` = integral of sum tau_i^2 (trapezoid or Simpson
+weights), or ``metabolic`` (eq. 12, smoothed absolute values). Constraints, all scaled
+to be O(1): torque limits ``|tau_i| / tau_max_i <= 1`` (or torque–speed curves, eq.
+14), path ``|x(q) - path(t)|^2 / eps^2 <= 1`` (eq. 16), orientation, constraint-load
+limits, joint limits as control-point bounds (convex hull), rest-to-rest as linear
+equalities on the first and last two control points.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .bspline import BSplineBasis, quadrature_weights
+from .dynamics import InverseDynamics
+from .exceptions import TaskError
+from .model import RobotModel
+from .task import Task
+
+BIG = 1e20  # "no bound" for the solvers (ProxSuite wants finite numbers)
+
+
+def smooth_abs(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """``sqrt(x^2 + s^2) - s`` and its derivative: |x| without the kink at 0."""
+    root = np.sqrt(x * x + s * s)
+    return root - s, x / root
+
+
+def smooth_pos(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
+    """``max(x, 0)`` smoothed as ``(x + sqrt(x^2 + s^2)) / 2`` and its derivative."""
+    root = np.sqrt(x * x + s * s)
+    return 0.5 * (x + root), 0.5 * (1.0 + x / root)
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Everything computed at one x (shared by cost and constraints).
+
+    Attributes:
+        x: The point, shape (n,).
+        q, v, a: Joint trajectories at the samples, each (N, nv).
+        tau: Torques at the samples, (N, nv).
+        dtau: d tau / d x for the rows the problem uses, (N, n_rows, n).
+        rows: Velocity indices of those rows, (n_rows,).
+        position: End-effector point at the samples [m], (N, 3), or None.
+        dposition: Its Jacobian w.r.t. x, (N, 3, n), or None.
+        axis: End-effector orientation axis in world, (N, 3), or None.
+        daxis: Its Jacobian w.r.t. x, (N, 3, n), or None.
+    """
+
+    x: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    tau: np.ndarray
+    dtau: np.ndarray
+    rows: np.ndarray
+    position: np.ndarray | None
+    dposition: np.ndarray | None
+    axis: np.ndarray | None
+    daxis: np.ndarray | None
+
+    def torque_jacobian(self, index: int) -> np.ndarray:
+        """d tau_index / d x at every sample, (N, n)."""
+        return self.dtau[:, int(np.flatnonzero(self.rows == index)[0])]
+
+
+class Transcription:
+    """The finite NLP of a task on a model.
+
+    Args:
+        task: The validated task.
+        robot: Its model (with the task's fictitious joints, if any).
+        effort: Torque limits per joint [N m], ``inf`` for none, shape (nv,).
+    """
+
+    def __init__(self, task: Task, robot: RobotModel, effort: np.ndarray) -> None:
+        self.task, self.robot = task, robot
+        model = robot.model
+        self.nv = model.nv
+        self.nc = task.control_points
+        self.basis = BSplineBasis(degree=task.degree, n_control=self.nc,
+                                  duration=task.duration)
+        self.times = np.linspace(0.0, task.duration, task.samples)
+        self.B0, self.B1, self.B2 = self.basis.matrices(self.times)
+        self.weights = quadrature_weights(task.samples, task.duration, task.quadrature)
+        self.real = robot.real_indices
+        self.free = self.real  # fictitious control points are fixed at zero (presolve)
+        self.n = self.nc * len(self.free)
+        self.effort = np.asarray(effort, dtype=float)
+        self.dynamics = InverseDynamics(model, task.loads, robot.joint_terms)
+        self._data = model.createData()
+        self.ee_frame = robot.frame_id(task.end_effector) if task.end_effector else None
+        self.ee_point = np.asarray(task.point, dtype=float)
+        self.curve_rows = [robot.velocity_index(j) for j in task.torque_curves]
+        self.limited = np.array([i for i in self.real if np.isfinite(self.effort[i])
+                                 and i not in self.curve_rows], dtype=int)
+        self.load_rows = self._constraint_load_rows()
+        self.rows = np.array(sorted({*self.real.tolist(),
+                                     *(r for rows in self.load_rows.values() for r in rows)}),
+                             dtype=int)
+        self._cache: Evaluation | None = None
+        self.cost_scale = 1.0
+        if task.path is not None:
+            self.path_points = task.path.at(self.times / task.duration)
+
+    # ---------------------------------------------------------------- variables
+
+    def control_points(self, x: np.ndarray) -> np.ndarray:
+        """Full control points (nc, nv) from the free vector x (n,)."""
+        full = np.zeros((self.nc, self.nv))
+        full[:, self.free] = np.asarray(x).reshape(self.nc, len(self.free))
+        return full
+
+    def vector(self, control_points: np.ndarray) -> np.ndarray:
+        """Free vector x (n,) from full control points (nc, nv)."""
+        return np.ascontiguousarray(control_points[:, self.free]).reshape(-1)
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Joint limits on every control point (convex-hull property), each (n,)."""
+        lower = np.tile(self.robot.lower[self.free], self.nc)
+        upper = np.tile(self.robot.upper[self.free], self.nc)
+        return np.maximum(lower, -BIG), np.minimum(upper, BIG)
+
+    def linear_equalities(self) -> tuple[np.ndarray, np.ndarray]:
+        """Rest-to-rest rows ``A x = 0``: P1 = P0 and P_{nc-1} = P_{nc-2}; A (m, n)."""
+        if not self.task.rest_to_rest:
+            return np.zeros((0, self.n)), np.zeros(0)
+        nf = len(self.free)
+        rows = []
+        for first, second in ((0, 1), (self.nc - 2, self.nc - 1)):
+            for j in range(nf):
+                row = np.zeros(self.n)
+                row[first * nf + j], row[second * nf + j] = -1.0, 1.0
+                rows.append(row)
+        return np.array(rows), np.zeros(len(rows))
+
+    # ---------------------------------------------------------------- evaluation
+
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        """Trajectories, torques and kinematics at x, with derivatives (cached)."""
+        x = np.asarray(x, dtype=float)
+        if self._cache is not None and np.array_equal(self._cache.x, x):
+            return self._cache
+        P = self.control_points(x)
+        q, v, a = self.B0 @ P, self.B1 @ P, self.B2 @ P
+        d = self.dynamics.derivatives(q, v, a)
+        rows, cols = self.rows, self.free
+        chain = (np.einsum("krj,kc->krcj", d.dtau_dq[:, rows][:, :, cols], self.B0)
+                 + np.einsum("krj,kc->krcj", d.dtau_dv[:, rows][:, :, cols], self.B1)
+                 + np.einsum("krj,kc->krcj", d.dtau_da[:, rows][:, :, cols], self.B2))
+        dtau = chain.reshape(len(q), len(rows), self.n)
+        position = dposition = axis = daxis = None
+        if self.ee_frame is not None:
+            position, jac_p, axis, jac_w = self._kinematics(q)
+            # d/dP[c, j] of a function of q_k: its q-Jacobian column j times B0[k, c].
+            dposition = np.einsum("kij,kc->kicj", jac_p[:, :, cols], self.B0).reshape(
+                len(q), 3, self.n)
+            daxis = np.einsum("kij,kc->kicj", jac_w[:, :, cols], self.B0).reshape(
+                len(q), 3, self.n)
+        self._cache = Evaluation(x=x.copy(), q=q, v=v, a=a, tau=d.tau, dtau=dtau, rows=rows,
+                                 position=position, dposition=dposition, axis=axis,
+                                 daxis=daxis)
+        return self._cache
+
+    def _kinematics(self, q: np.ndarray):
+        """End-effector point, its Jacobian, the oriented axis and its Jacobian."""
+        model, data, fid = self.robot.model, self._data, self.ee_frame
+        n = len(q)
+        pos, jac_p = np.empty((n, 3)), np.empty((n, 3, self.nv))
+        axis, jac_w = np.empty((n, 3)), np.empty((n, 3, self.nv))
+        local_axis = np.eye(3)["xyz".index(self.task.orientation.axis)] \
+            if self.task.orientation else np.array([0.0, 0.0, 1.0])
+        for k in range(n):
+            pin.computeJointJacobians(model, data, q[k])
+            pin.updateFramePlacement(model, data, fid)
+            pose = data.oMf[fid]
+            lever = pose.rotation @ self.ee_point
+            jac = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED).reshape(
+                6, self.nv)
+            pos[k] = pose.translation + lever
+            # Velocity of a point offset by `lever` from the frame origin: v + w x lever.
+            jac_p[k] = jac[:3] - _skew(lever) @ jac[3:]
+            axis[k] = pose.rotation @ local_axis
+            jac_w[k] = -_skew(axis[k]) @ jac[3:]  # d(R a) = w x (R a)
+        return pos, jac_p, axis, jac_w
+
+    # ---------------------------------------------------------------- cost
+
+    def residuals(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals r of the sum-of-squares part of the cost (cost = sum r^2), and dr/dx.
+
+        Energy: ``sqrt(w_k) tau_ki`` over real joints; plus, for every weighted joint,
+        ``sqrt(w_k weight) F_k`` over its fictitious force components.
+        """
+        e = self.evaluate(x)
+        root_w = np.sqrt(self.weights * self.cost_scale)[:, None]
+        r, jr = [], []
+        if self.task.cost == "energy":
+            idx = [int(np.flatnonzero(e.rows == i)[0]) for i in self.real]
+            r.append((root_w * e.tau[:, self.real]).reshape(-1))
+            jr.append((root_w[:, :, None] * e.dtau[:, idx]).reshape(-1, self.n))
+        for joint, weight in self.task.constraint_load_weight.items():
+            force_rows = self.load_rows[joint]
+            ridx = [int(np.flatnonzero(e.rows == i)[0]) for i in force_rows]
+            scale = root_w * np.sqrt(weight)
+            r.append((scale * e.tau[:, force_rows]).reshape(-1))
+            jr.append((scale[:, :, None] * e.dtau[:, ridx]).reshape(-1, self.n))
+        if not r:
+            return np.zeros(0), np.zeros((0, self.n))
+        return np.concatenate(r), np.concatenate(jr)
+
+    @property
+    def least_squares(self) -> bool:
+        """True if the whole cost is a sum of squares (Gauss–Newton applies)."""
+        return self.task.cost == "energy"
+
+    def objective(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Scaled cost and its gradient."""
+        r, jr = self.residuals(x)
+        value, grad = float(r @ r), 2.0 * jr.T @ r
+        if self.task.cost == "metabolic":
+            extra, extra_grad = self._metabolic(x)
+            value, grad = value + extra, grad + extra_grad
+        return value, grad
+
+    def _metabolic(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        e, spec = self.evaluate(x), self.task.metabolic
+        real = self.real
+        idx = [int(np.flatnonzero(e.rows == i)[0]) for i in real]
+        tau, vel = e.tau[:, real], e.v[:, real]
+        heat = self.maintenance_heat()
+        power, dpower = smooth_abs(tau * vel, spec.smoothing)
+        hold, dhold = smooth_abs(tau, spec.smoothing)
+        w = self.weights[:, None] * self.cost_scale
+        value = float(np.sum(w * (power + heat * hold))) + \
+            spec.basal * self.task.duration * self.cost_scale
+        # d/dx: through tau (dtau) and through q' (B1 on the joint's own columns).
+        coef_tau = w * (dpower * vel + heat * dhold)
+        grad = np.einsum("ki,kin->n", coef_tau, e.dtau[:, idx])
+        coef_v = w * dpower * tau  # (N, n_real)
+        nf = len(self.free)
+        dv = np.einsum("ki,kc->ci", coef_v, self.B1)  # (nc, n_real) on own columns
+        grad += dv.reshape(-1) if nf == len(real) else _scatter(dv, real, self.free)
+        return value, grad
+
+    def maintenance_heat(self) -> np.ndarray:
+        """h_i of eq. 12 per real joint."""
+        return maintenance_heat(self.task, self.effort[self.real])
+
+    # ---------------------------------------------------------------- constraints
+
+    def constraint_names(self) -> list[tuple[str, str, int]]:
+        """(kind, joint or '', sample index) of every inequality row, in order."""
+        names: list[tuple[str, str, int]] = []
+        n = len(self.times)
+        for i in self.limited:
+            names += [("torque", self.robot.names[i], k) for k in range(n)]
+        for i in self.curve_rows:
+            names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
+            names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
+        if self.task.path is not None:
+            names += [("path", "", k) for k in range(n)]
+            if self.task.path.timing == "free":
+                names += [("path", "", k) for k in range(n)]
+        if self.task.orientation is not None:
+            names += [("orientation", "", k) for k in range(n)]
+        for joint, spec in self.task.constraint_load_limits.items():
+            for kind in spec:
+                names += [(f"constraint_{kind}", joint, k) for k in range(n)]
+        return names
+
+    def inequalities(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray]:
+        """Scaled inequality constraints ``l <= c(x) <= u``: (c, J, l, u)."""
+        e = self.evaluate(x)
+        c, jac, lo, hi = [], [], [], []
+
+        def add(value, grad, lower, upper):
+            c.append(value)
+            jac.append(grad)
+            lo.append(np.broadcast_to(lower, value.shape))
+            hi.append(np.broadcast_to(upper, value.shape))
+
+        for i in self.limited:
+            scale = 1.0 / self.effort[i]
+            add(e.tau[:, i] * scale, e.torque_jacobian(i) * scale, -1.0, 1.0)
+        for joint, curve in self.task.torque_curves.items():
+            i = self.robot.velocity_index(joint)
+            smooth = 1e-3 * curve.speed
+            up, dup = smooth_pos(e.v[:, i], smooth)
+            down, ddown = smooth_pos(-e.v[:, i], smooth)
+            dvel = self._velocity_jacobian(i)
+            dtau = e.torque_jacobian(i) / curve.stall
+            add(e.tau[:, i] / curve.stall + up / curve.speed,
+                dtau + (dup / curve.speed)[:, None] * dvel, -BIG, 1.0)
+            add(-e.tau[:, i] / curve.stall + down / curve.speed,
+                -dtau - (ddown / curve.speed)[:, None] * dvel, -BIG, 1.0)
+        path = self.task.path
+        if path is not None:
+            eps2 = path.tolerance**2
+            if path.timing == "free":
+                start, end = path.points[0], path.points[-1]
+                axis = (end - start) / np.linalg.norm(end - start)
+                rel = e.position - start
+                perp = rel - np.outer(rel @ axis, axis)
+                along = rel @ axis
+                add(np.sum(perp**2, axis=1) / eps2,
+                    2.0 * np.einsum("ki,kin->kn", perp, e.dposition) / eps2, -BIG, 1.0)
+                length = np.linalg.norm(end - start)
+                add(along / length, np.einsum("i,kin->kn", axis, e.dposition) / length,
+                    0.0, 1.0)
+                # Ends fixed: the distance rows above become point rows at t = 0 and T.
+                c[-2][[0, -1]] = np.sum((e.position[[0, -1]] - path.points[[0, -1]])**2,
+                                        axis=1) / eps2
+                jac[-2][[0, -1]] = 2.0 * np.einsum(
+                    "ki,kin->kn", e.position[[0, -1]] - path.points[[0, -1]],
+                    e.dposition[[0, -1]]) / eps2
+            else:
+                diff = e.position - self.path_points
+                add(np.sum(diff**2, axis=1) / eps2,
+                    2.0 * np.einsum("ki,kin->kn", diff, e.dposition) / eps2, -BIG, 1.0)
+        orient = self.task.orientation
+        if orient is not None:
+            direction = np.array(orient.direction)
+            slack = 1.0 - np.cos(orient.tolerance)
+            add((1.0 - e.axis @ direction) / slack,
+                -np.einsum("i,kin->kn", direction, e.daxis) / slack, -BIG, 1.0)
+        for joint, spec in self.task.constraint_load_limits.items():
+            for kind, limit in spec.items():
+                rows = self._load_component_rows(joint, kind)
+                ridx = [int(np.flatnonzero(e.rows == r)[0]) for r in rows]
+                vals = e.tau[:, rows]
+                add(np.sum(vals**2, axis=1) / limit**2,
+                    2.0 * np.einsum("ki,kin->kn", vals, e.dtau[:, ridx]) / limit**2, -BIG, 1.0)
+        if not c:
+            return np.zeros(0), np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
+        return (np.concatenate(c), np.concatenate(jac), np.concatenate(lo),
+                np.concatenate(hi))
+
+    def _velocity_jacobian(self, index: int) -> np.ndarray:
+        """d q'_index(t_k) / d x, (N, n)."""
+        out = np.zeros((len(self.times), self.nc, len(self.free)))
+        out[:, :, int(np.flatnonzero(self.free == index)[0])] = self.B1
+        return out.reshape(len(self.times), self.n)
+
+    def _constraint_load_rows(self) -> dict[str, list[int]]:
+        """Fictitious force rows per joint used by constraint-load limits or costs."""
+        out: dict[str, list[int]] = {}
+        wanted = {*self.task.constraint_load_limits, *self.task.constraint_load_weight}
+        for joint in wanted:
+            out[joint] = self._load_component_rows(joint, "force")
+        for joint, spec in self.task.constraint_load_limits.items():
+            if "moment" in spec:
+                out[joint] = out[joint] + self._load_component_rows(joint, "moment")
+        return out
+
+    def _load_component_rows(self, joint: str, kind: str) -> list[int]:
+        site = self.robot.sites.get(joint)
+        prefix = "f" if kind == "force" else "m"
+        rows = [r.row for r in (site.rows if site else ()) if r.component.startswith(prefix)]
+        if not rows:
+            raise TaskError(f"constraint-load {kind} at joint {joint} needs fictitious joints "
+                            f"with {prefix}x/{prefix}y/{prefix}z components at {joint} "
+                            "(add them under 'fictitious')")
+        return rows
+
+
+def maintenance_heat(task: Task, effort: np.ndarray) -> np.ndarray:
+    """h_i of eq. 12 per real joint: given in the task, or ``scale / effort_i``.
+
+    The paper: h is inversely proportional to the joint's torque limit. Joints without a
+    limit get h = 0.
+    """
+    spec = task.metabolic
+    if spec.maintenance_heat is not None:
+        if len(spec.maintenance_heat) != len(effort):
+            raise TaskError(f"{task.source}: field 'cost.maintenance_heat': "
+                            f"{len(spec.maintenance_heat)} values for {len(effort)} real joints")
+        return np.array(spec.maintenance_heat)
+    finite = np.isfinite(effort)
+    return np.where(finite, spec.scale / np.where(finite, effort, 1.0), 0.0)
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _scatter(values: np.ndarray, real: np.ndarray, free: np.ndarray) -> np.ndarray:
+    """(nc, n_real) gradient block -> (nc * n_free,) with real joints in their columns."""
+    out = np.zeros((values.shape[0], len(free)))
+    position = {int(j): k for k, j in enumerate(free)}
+    for col, j in enumerate(real):
+        out[:, position[int(j)]] = values[:, col]
+    return out.reshape(-1)
