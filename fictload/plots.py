@@ -12,11 +12,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pinocchio as pin  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import pinocchio as pin
 
-from .planner import PlanResult, effort_limits  # noqa: E402
+from .planner import PlanResult, effort_limits
 
 
 def _save(fig, path: Path) -> Path:
