@@ -91,6 +91,109 @@ def cmd_dh2urdf(args: argparse.Namespace) -> int:
     return 0
 
 
+def _progress(args: argparse.Namespace):
+    if getattr(args, "quiet", False):
+        return None
+    return lambda line: print(line, file=sys.stderr, flush=True)
+
+
+def cmd_verify(args: argparse.Namespace) -> int:
+    from .dh import read_structured_file
+    from .model import model_from_table
+    from .planner import build_model
+    from .task import load_task
+    from .verify import Verifier, sine_motion
+
+    path = Path(args.file)
+    data = read_structured_file(path) if path.suffix.lower() != ".urdf" else None
+    if isinstance(data, dict) and "joints" in data:
+        table = load_table(path, strict=args.strict)
+        requests = _requests(args.fictitious)
+        if not requests:
+            raise UsageError("verify MODEL needs --fictitious (or give a task file)")
+        extended, original = model_from_table(table, requests), model_from_table(table)
+        loads, duration, motion = (), args.duration, None
+    else:
+        task = load_task(path)
+        if args.fictitious:
+            raise UsageError("--fictitious comes from the task file; edit its 'fictitious'")
+        extended, original = build_model(task)
+        if not extended.fictitious:
+            raise UsageError(f"{path}: the task has no fictitious joints to verify")
+        loads, duration, motion = task.loads, task.duration, None
+        if args.result:
+            motion = _planned_motion(Path(args.result), extended, original)
+    if motion is None:
+        motion = sine_motion(original.lower, original.upper, duration)
+        print(f"motion: smooth test motion inside the joint limits, {duration:g} s")
+    else:
+        print(f"motion: planned result in {args.result}")
+    checks = Verifier(original, extended, loads).run(motion, duration, args.samples)
+    for check in checks:
+        print(check.line())
+    failed = [c.name for c in checks if not c.passed]
+    print("all checks passed" if not failed else f"FAILED: {', '.join(failed)}")
+    return 1 if failed else 0
+
+
+def _planned_motion(outdir: Path, extended, original):
+    import json
+
+    import numpy as np
+
+    from .bspline import BSplineBasis
+
+    summary = outdir / "summary.json"
+    try:
+        spline = json.loads(summary.read_text())["spline"]
+    except (OSError, KeyError, json.JSONDecodeError) as exc:
+        raise UsageError(f"{summary}: not a planning result ({exc})") from None
+    P = np.array(spline["values"])
+    if P.shape[1] != extended.nv:
+        raise UsageError(f"{summary}: {P.shape[1]} joints in the result, the task's model "
+                         f"has {extended.nv}")
+    basis = BSplineBasis(degree=spline["degree"], n_control=spline["control_points"],
+                         duration=spline["duration"])
+    real = extended.real_indices
+
+    def motion(t):
+        B0, B1, B2 = basis.matrices(np.asarray(t, dtype=float))
+        return B0 @ P[:, real], B1 @ P[:, real], B2 @ P[:, real]
+
+    return motion
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from .outputs import write_outputs
+    from .planner import plan
+    from .task import load_task
+
+    task = load_task(args.task)
+    outdir = Path(args.output)
+    if outdir.exists() and not outdir.is_dir():
+        raise UsageError(f"{outdir}: exists and is not a folder")
+    result = plan(task, progress=_progress(args), check_first=not args.no_check,
+                  solver=args.solver)
+    files = write_outputs(result, outdir, plots=not args.no_plots)
+    cost = "-" if result.cost != result.cost else f"{result.cost:.6g}"
+    print(f"{result.status}: cost {cost}, {result.iterations} iterations, "
+          f"{result.wall_time:.3g} s ({result.solver}); {result.message}")
+    print(f"wrote {len(files)} files to {outdir}")
+    return 0 if result.status == "optimal" else 1
+
+
+def cmd_check(args: argparse.Namespace) -> int:
+    from .planner import analyse, build_model, check_task, effort_limits
+    from .task import load_task
+
+    task = load_task(args.task)
+    robot, _ = build_model(task)
+    check_task(task, robot)
+    diagnosis = analyse(task, robot, effort_limits(task, robot), _progress(args))
+    print(diagnosis.message())
+    return 0 if diagnosis.feasible else 1
+
+
 def _add_model_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", help="DH table file (YAML or JSON)")
     parser.add_argument("--strict", action="store_true",
@@ -128,6 +231,30 @@ def build_parser() -> argparse.ArgumentParser:
     conv.add_argument("-o", "--output", required=True, help="URDF file to write")
     conv.set_defaults(func=cmd_dh2urdf)
 
+    ver = sub.add_parser("verify", help="check constraint loads against independent oracles")
+    ver.add_argument("file", help="DH table (with --fictitious) or task file")
+    ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    ver.add_argument("--result", metavar="OUTDIR", help="verify a planned result (fictload "
+                                                        "plan's output folder)")
+    ver.add_argument("--duration", type=float, default=2.0, help="test motion length [s]")
+    ver.add_argument("--samples", type=int, default=41, help="time samples (default 41)")
+    ver.add_argument("--strict", action="store_true", help=argparse.SUPPRESS)
+    ver.set_defaults(func=cmd_verify)
+
+    pl = sub.add_parser("plan", help="plan the optimal motion of a task")
+    pl.add_argument("task", help="task file (YAML)")
+    pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    pl.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
+    pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
+    pl.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    pl.add_argument("--no-check", action="store_true",
+                    help="optimise even if the static feasibility check fails")
+    pl.set_defaults(func=cmd_plan)
+
+    ch = sub.add_parser("check", help="static feasibility of a task along its path")
+    ch.add_argument("task", help="task file (YAML)")
+    ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
+    ch.set_defaults(func=cmd_check)
     return parser
 
 
