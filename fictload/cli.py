@@ -194,6 +194,19 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0 if diagnosis.feasible else 1
 
 
+def cmd_add_fictitious(args: argparse.Namespace) -> int:
+    from .urdf_fictitious import add_fictitious_file
+
+    requests = _requests(args.fictitious)
+    if not requests:
+        raise UsageError("add-fictitious needs at least one --fictitious JOINT[:components[:side]]")
+    add_fictitious_file(args.urdf, requests, args.output, lock=tuple(args.lock or ()),
+                        keep=tuple(args.keep) if args.keep else None)
+    print(f"wrote {args.output} with fictitious joints at "
+          f"{', '.join(r.at for r in requests)}")
+    return 0
+
+
 def _add_model_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", help="DH table file (YAML or JSON)")
     parser.add_argument("--strict", action="store_true",
@@ -230,6 +243,16 @@ def build_parser() -> argparse.ArgumentParser:
     conv.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
     conv.add_argument("-o", "--output", required=True, help="URDF file to write")
     conv.set_defaults(func=cmd_dh2urdf)
+
+    add = sub.add_parser("add-fictitious", help="insert fictitious joints into any URDF")
+    add.add_argument("urdf", help="input URDF")
+    add.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    add.add_argument("--lock", action="append", metavar="JOINT",
+                     help="lock this joint at 0 (reduce the model); repeatable")
+    add.add_argument("--keep", action="append", metavar="JOINT",
+                     help="keep only these joints, lock all others at 0; repeatable")
+    add.add_argument("-o", "--output", required=True, help="URDF file to write")
+    add.set_defaults(func=cmd_add_fictitious)
 
     ver = sub.add_parser("verify", help="check constraint loads against independent oracles")
     ver.add_argument("file", help="DH table (with --fictitious) or task file")

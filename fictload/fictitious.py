@@ -84,9 +84,11 @@ def parse_request(text: str) -> FictitiousRequest:
         raise ExtensionError(f"bad fictitious request '{text}': expected "
                              "JOINT[:components[:parent|child]], e.g. j3:fx,fy:child")
     components: tuple[str, ...] = ()
-    if len(parts) > 1 and parts[1]:
-        components = tuple(c.strip() for c in parts[1].split(","))
     frame = parts[2] if len(parts) == 3 else "child"
+    if len(parts) == 2 and parts[1] in SIDES:  # "j3:parent": all five on that side
+        frame = parts[1]
+    elif len(parts) > 1 and parts[1]:
+        components = tuple(c.strip() for c in parts[1].split(","))
     request = FictitiousRequest(parts[0], components, frame)
     _check_words(request)
     return request

@@ -127,10 +127,10 @@ def build_model(task: Task) -> tuple[RobotModel, RobotModel]:
     """(model with the task's fictitious joints, model without) for a task."""
     suffix = task.model.suffix.lower()
     if suffix == ".urdf":
-        from .urdf_fictitious import model_with_fictitious
+        from .urdf_fictitious import model_with_fictitious, model_with_sites
 
         extended = model_with_fictitious(task.model, task.fictitious, lock=task.lock)
-        original = model_with_fictitious(task.model, (), lock=task.lock)
+        original = model_with_sites(task.model, task.fictitious, lock=task.lock)
         return extended, original
     if task.lock:
         raise TaskError(f"{task.source}: field 'lock': only URDF models can be reduced")
