@@ -239,6 +239,11 @@ class Verifier:
                 (pin.nonLinearEffects(model, data, Q[k], V[k]) - passive.gravity[k])
             actuated = np.zeros(ext.nv)
             actuated[real] = tau[k, real]  # no actuator at the fictitious joints
+            real_mass = mass[np.ix_(real, real)]
+            if np.linalg.eigvalsh(real_mass)[0] <= 1e-12 * max(1.0, np.abs(real_mass).max()):
+                return Check("dae", False, float("inf"), 1e-8, "relative",
+                             f"mass matrix singular in the real joints at sample {k}: "
+                             "forward dynamics is undefined (a joint moves no inertia)")
             kkt = np.block([[mass, phi.T], [phi, np.zeros((len(fict), len(fict)))]])
             # Phi is constant, so d/dt(Phi) q' = 0: the lower right-hand side is zero.
             sol = np.linalg.solve(kkt, np.concatenate([actuated - bias, np.zeros(len(fict))]))

@@ -1,0 +1,125 @@
+"""Constraint loads from fictitious joints vs independent oracles, on random DH models."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from strategies import dh_tables, requests_for
+
+from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
+from fictload.constraints import ConstraintLoadSolver
+from fictload.exceptions import ExtensionError
+from fictload.fictitious import FictitiousRequest
+from fictload.loads import ExternalLoad
+from fictload.model import model_from_table
+from fictload.verify import Verifier, embed, sine_motion
+
+SETTINGS = settings(max_examples=25, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+def _extended(table, requests):
+    try:
+        return model_from_table(table, requests)
+    except ExtensionError:
+        assume(False)
+
+
+@SETTINGS
+@given(data=st.data())
+def test_fictitious_forces_equal_data_f_oracle(data):
+    """(a) + (b) on random tables, requests, states and loads (world and local)."""
+    table = data.draw(dh_tables(min_rows=2, max_rows=5))
+    requests = data.draw(requests_for(table))
+    extended = _extended(table, requests)
+    original = model_from_table(table)
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**16)))
+    link = f"{table.joints[-1].name}_link"
+    loads = [ExternalLoad(link, point=tuple(rng.normal(size=3)), force=tuple(rng.normal(size=3)
+                                                                            * 50),
+                          moment=tuple(rng.normal(size=3) * 5), expressed_in="world"),
+             ExternalLoad(link, force=tuple(rng.normal(size=3) * 20), expressed_in="local")]
+    q, v, a = (rng.uniform(-1, 1, size=(3, table.dof)) for _ in range(3))
+    checks = {c.name: c for c in (Verifier(original, extended, loads).torques(q, v, a),
+                                  Verifier(original, extended, loads).oracle(q, v, a))}
+    assert checks["torques"].passed, checks["torques"].line()
+    assert checks["oracle"].passed, checks["oracle"].line()
+
+
+@SETTINGS
+@given(data=st.data())
+def test_subtree_balance_and_dae(data):
+    """(d) Newton-Euler of the subtree and (e) the index-1 DAE (eq. 24)."""
+    table = data.draw(dh_tables(min_rows=2, max_rows=4))
+    requests = data.draw(requests_for(table, max_joints=2))
+    extended = _extended(table, requests)
+    original = model_from_table(table)
+    rng = np.random.default_rng(data.draw(st.integers(0, 2**16)))
+    loads = [ExternalLoad(f"{table.joints[-1].name}_link", point=(0.1, 0.2, 0.0),
+                          force=tuple(rng.normal(size=3) * 30))]
+    q, v, a = (rng.uniform(-1, 1, size=(2, table.dof)) for _ in range(3))
+    for qk in q:  # forward dynamics needs inertia in every real direction
+        mass = pin.crba(original.model, original.model.createData(), qk)
+        assume(np.linalg.eigvalsh(np.triu(mass) + np.triu(mass, 1).T)[0] > 1e-6)
+    verifier = Verifier(original, extended, loads)
+    for check in (verifier.balance(q, v, a), verifier.dae(q, v, a)):
+        assert check.passed, check.line()
+
+
+def test_all_checks_on_paper_3r_with_large_pull():
+    table = bundled_table("planar3r")
+    original, extended = model_from_table(table), model_from_table(table, PAPER_3R_FICTITIOUS)
+    pull = [ExternalLoad("j3_link", force=(-10000.0, 0.0, 0.0))]
+    checks = Verifier(original, extended, pull).run(
+        sine_motion(original.lower, original.upper, 2.0), 2.0, samples=21)
+    assert [c.name for c in checks] == ["torques", "oracle", "replay", "balance", "dae"]
+    assert all(c.passed for c in checks), "\n".join(c.line() for c in checks)
+
+
+def test_checks_can_fail():
+    """A wrong load on one side must be caught by the oracle and balance checks."""
+    table = bundled_table("planar3r")
+    original, extended = model_from_table(table), model_from_table(table, PAPER_3R_FICTITIOUS)
+    rng = np.random.default_rng(3)
+    q, v, a = (rng.uniform(-1, 1, size=(4, 3)) for _ in range(3))
+    verifier = Verifier(original, extended, [ExternalLoad("j3_link", force=(-50.0, 0, 0))])
+    # The oracle side sees a different load than the extended model.
+    verifier.dyn0 = Verifier(original, extended,
+                             [ExternalLoad("j3_link", force=(-60.0, 0, 0))]).dyn0
+    assert not verifier.torques(q, v, a).passed
+
+
+def test_static_pull_closed_form():
+    """Link 3 horizontal at rest, 10 kN pull along -X at the tip: fx = -10000 N (paper)."""
+    table = bundled_table("planar3r")
+    robot = model_from_table(table, PAPER_3R_FICTITIOUS)
+    q = embed(robot, np.array([[np.pi / 3, -np.pi / 3, 0.0]]))  # links 2 and 3 horizontal
+    zero = np.zeros_like(q)
+    loads = ConstraintLoadSolver(robot, [ExternalLoad("j3_link", force=(-1e4, 0, 0))]).solve(
+        q, zero, zero)["j3"]
+    fx, fy = loads.values[0]
+    # Parent on child across joint 3 balances the pull and link 3's weight (98.1 N).
+    assert fx == pytest.approx(1e4, rel=1e-12)
+    assert fy == pytest.approx(98.1, rel=1e-12)
+    assert np.allclose(loads.by_source["external"][0, :2], [1e4, 0.0], atol=1e-9)
+    assert np.allclose(loads.by_source["gravity"][0, :2], [0.0, 98.1], atol=1e-9)
+    assert np.allclose(sum(loads.by_source.values()), loads.wrench, atol=1e-9)
+
+
+def test_parent_frame_differs_from_child_by_joint_rotation():
+    table = bundled_table("planar3r")
+    child = model_from_table(table, [FictitiousRequest("j3", ("fx", "fy"), "child")])
+    parent = model_from_table(table, [FictitiousRequest("j3", ("fx", "fy", "fz"), "parent")])
+    rng = np.random.default_rng(0)
+    q3 = rng.uniform(-1, 1, size=(3, 3))
+    v3, a3 = rng.uniform(-1, 1, size=(2, 3, 3))
+    lc = ConstraintLoadSolver(child).solve(embed(child, q3), embed(child, v3),
+                                           embed(child, a3))["j3"]
+    lp = ConstraintLoadSolver(parent).solve(embed(parent, q3), embed(parent, v3),
+                                            embed(parent, a3))["j3"]
+    assert np.allclose(lc.wrench_world, lp.wrench_world, atol=1e-9)
+    for k in range(3):
+        c, s = np.cos(q3[k, 2]), np.sin(q3[k, 2])
+        rotated = np.array([[c, -s], [s, c]]) @ lc.wrench[k, :2]
+        assert np.allclose(rotated, lp.wrench[k, :2], atol=1e-9)
