@@ -336,11 +336,12 @@ class _TaskReader:
         fict = d.get("fictitious") or []
         if not isinstance(fict, list):
             raise self.fail("fictitious", "expected a list of {at, components, frame}")
-        try:
-            requests = tuple(request_from_dict(item, f"{self.source}: fictitious[{i}]")
-                             for i, item in enumerate(fict))
-        except ExtensionError as exc:
-            raise TaskError(str(exc)) from None
+        requests = []
+        for i, item in enumerate(fict):
+            try:
+                requests.append(request_from_dict(item, f"fictitious[{i}]"))
+            except ExtensionError as exc:
+                raise self.fail(f"fictitious[{i}]", str(exc)) from None
         spline = self.keys(d.get("spline", {}), {"degree", "control_points"}, "spline")
         degree = self.integer(spline.get("degree", 3), "spline.degree", 1)
         ncp = self.integer(spline.get("control_points", 13), "spline.control_points",
@@ -407,7 +408,7 @@ class _TaskReader:
             raise self.fail("lock", "expected a list of joint names")
         return Task(
             model=model, duration=self.number(d["duration"], "duration", True),
-            samples=samples, fictitious=requests, quadrature=quad, degree=degree,
+            samples=samples, fictitious=tuple(requests), quadrature=quad, degree=degree,
             control_points=ncp,
             rest_to_rest=bool(d.get("rest_to_rest", True)), cost=cost, metabolic=metabolic,
             end_effector=ee_link, point=point, path=path, orientation=orientation,
