@@ -465,6 +465,9 @@ class _Reader:
         if fict and "constraint" not in values:
             raise self.fail("a fictitious row needs 'constraint: {joint, component, frame}'",
                             label, "constraint")
+        if fict and (values["lower"] != 0 or values["upper"] != 0):
+            raise self.fail("fictitious rows are held at zero: lower = upper = 0", label,
+                            "lower" if values["lower"] != 0 else "upper")
         if not fict and "constraint" in values:
             raise self.fail("only fictitious rows carry 'constraint'", label, "constraint")
         if "original" in data:
@@ -495,6 +498,36 @@ class _Reader:
             raise self.fail("expected parent or child", joint, "constraint.frame")
         return Constraint(value["joint"], value["component"], value["frame"])
 
+    def groups(self, joints: Sequence[DHJoint], real: Mapping[str, DHJoint]) -> None:
+        """Fictitious rows sit next to their real row: after it (child), before (parent).
+
+        A real row and its fictitious rows form a contiguous group whose last row carries
+        the link's body; every other row of the group is massless.
+        """
+        owner = [j.constraint.joint if j.constraint else j.name for j in joints]
+        for i, joint in enumerate(joints):
+            c = joint.constraint
+            if c is not None:
+                if c.component == real[c.joint].actuated_component:
+                    raise self.fail(f"component {c.component} is what {real[c.joint].type} "
+                                    f"joint {c.joint} actuates, not a constraint load",
+                                    joint.name, "constraint.component")
+                index = next(k for k, j in enumerate(joints) if j.name == c.joint)
+                between = joints[min(i, index) + 1:max(i, index)]
+                side_ok = (i > index) == (c.frame == "child")
+                if not side_ok or any(o.constraint is None or o.constraint.joint != c.joint
+                                      for o in between):
+                    where = "after" if c.frame == "child" else "before"
+                    raise self.fail(f"a {c.frame}-side fictitious row of {c.joint} must come "
+                                    f"right {where} joint {c.joint} (with only {c.joint}'s "
+                                    "other fictitious rows between)", joint.name, "constraint")
+            ends_group = i + 1 == len(joints) or owner[i + 1] != owner[i]
+            if not ends_group and (joint.mass > 0 or np.any(joint.com)
+                                   or np.any(joint.inertia)):
+                raise self.fail(f"link {owner[i]}'s body must sit on the last row of its group "
+                                "(the row that ends at its DH frame); this row is inside the "
+                                "group and must be massless", joint.name, "mass")
+
     def table(self, data: Any) -> DHTable:
         if not isinstance(data, Mapping):
             raise self.fail("expected a mapping with keys name, convention, joints, ...")
@@ -524,13 +557,7 @@ class _Reader:
             if joint.constraint is not None and joint.constraint.joint not in real:
                 raise self.fail(f"constraint refers to unknown real joint "
                                 f"'{joint.constraint.joint}'", joint.name, "constraint.joint")
-        owner = [j.constraint.joint if j.constraint else j.name for j in joints]
-        for i, joint in enumerate(joints):
-            ends_group = i + 1 == len(joints) or owner[i + 1] != owner[i]
-            if joint.mass > 0 and not ends_group:
-                raise self.fail(f"link {owner[i]}'s body must sit on the last row of its group "
-                                "(the row that ends at its DH frame); this row is inside the "
-                                "group and must be massless", joint.name, "mass")
+        self.groups(joints, real)
         for key in ("description", "source"):
             if key in data and not isinstance(data[key], str):
                 raise self.fail("expected text", None, key)

@@ -334,6 +334,10 @@ class _Extender:
                 f"{joint.name} is what the {joint.type} joint itself actuates (its torque / "
                 f"force), not a constraint load; ask for some of "
                 f"{', '.join(default_components(joint))}")
+        clash = sorted({f"{joint.name}_fict_{c}" for c in components} & set(table.names))
+        if clash:
+            raise ExtensionError(f"{_table_label(table)}: cannot name the fictitious rows of "
+                                 f"{joint.name}: row {clash[0]} already exists; rename it")
         group = self.group(index, components, request.frame)
         if group is None:
             raise ExtensionError(self._explain(index, components, request.frame))

@@ -55,12 +55,18 @@ def table_to_robot(table: DHTable) -> yourdfpy.Robot:
     joints = [_fixed("base_joint", "world", "base_link", np.array(table.base))]
     parent = "base_link"
     used = {"world", "base_link", "tool"}
+    used_joints = {"base_joint", "tool_joint"}
+
+    def claim(names: set[str], name: str, kind: str, joint: str) -> None:
+        if name in names:
+            raise ConversionError(f"table '{table.name}': URDF {kind} name '{name}' of joint "
+                                  f"{joint} collides with another {kind}; rename the row")
+        names.add(name)
+
     for row, joint in enumerate(table.joints):
         link = table.link_name(row)
-        if link in used:
-            raise ConversionError(f"table '{table.name}': link name '{link}' of joint "
-                                  f"{joint.name} collides with another link")
-        used.add(link)
+        claim(used, link, "link", joint.name)
+        claim(used_joints, joint.name, "joint", joint.name)
         body = yourdfpy.Link(name=link, inertial=_inertial(joint.mass, joint.com,
                                                            joint.inertia))
         limit = _limit(joint.lower, joint.upper, joint.effort, joint.velocity)
@@ -68,7 +74,8 @@ def table_to_robot(table: DHTable) -> yourdfpy.Robot:
                     if joint.damping or joint.coulomb else None)
         if table.convention == "standard":
             axis_link = f"{joint.name}_axis"
-            used.add(axis_link)
+            claim(used, axis_link, "link", joint.name)
+            claim(used_joints, f"{joint.name}_dh", "joint", joint.name)
             links += [yourdfpy.Link(name=axis_link), body]
             joints += [
                 yourdfpy.Joint(name=joint.name, type=joint.type, parent=parent,
