@@ -6,13 +6,12 @@ QPs) and ``slsqp`` (scipy's SLSQP, the baseline).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
+from .sqp import IterationInfo, NLPProblem, SQPOptions, solve_slsqp, solve_sqp
 from .task import SolverOptions
 from .transcription import BIG, Transcription
 
@@ -38,79 +37,55 @@ class Outcome:
     history: list[dict[str, float]] = field(default_factory=list)
 
 
+def to_nlp(tr: Transcription) -> NLPProblem:
+    """The transcription as an :class:`~fictload.sqp.NLPProblem`.
+
+    The energy cost is a sum of squares (sum r^2 = 0.5 |sqrt(2) r|^2), handed over as a
+    residual so the solver can use Gauss–Newton; the metabolic cost as an objective.
+    """
+    A, b = tr.linear_equalities()
+    c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
+    lb, ub = tr.bounds()
+
+    def constraints(x):
+        c_in, j_in, _, _ = tr.inequalities(x)
+        return A @ x - b, A, c_in, j_in
+
+    def residual(x):
+        r, jr = tr.residuals(x)
+        return np.sqrt(2.0) * r, np.sqrt(2.0) * jr
+
+    def inf(v):
+        return np.where(np.abs(v) >= BIG, np.sign(v) * np.inf, v)
+
+    return NLPProblem(
+        n=tr.n,
+        objective=None if tr.least_squares else tr.objective,
+        residual=residual if tr.least_squares else None,
+        constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
+        lb=inf(lb), ub=inf(ub))
+
+
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                         options: SolverOptions,
                         progress: Callable[[str], None] | None = None) -> Outcome:
     """Solve with back end ``name`` (``sqp`` or ``slsqp``) from x0."""
-    if name == "slsqp":
-        return _slsqp(transcription, x0, options, progress)
-    return _sqp(transcription, x0, options, progress)
-
-
-def _violation(transcription: Transcription, x: np.ndarray) -> float:
-    c, _, lower, upper = transcription.inequalities(x)
-    A, b = transcription.linear_equalities()
-    lb, ub = transcription.bounds()
-    parts = [np.maximum(c - upper, lower - c), np.abs(A @ x - b), lb - x, x - ub]
-    return float(max(p.max(initial=0.0) for p in parts))
-
-
-def _slsqp(tr: Transcription, x0: np.ndarray, options: SolverOptions,
-           progress: Callable[[str], None] | None) -> Outcome:
-    A, b = tr.linear_equalities()
+    problem = to_nlp(transcription)
     history: list[dict[str, float]] = []
 
-    def upper_fun(x):
-        c, _, _, u = tr.inequalities(x)
-        keep = u < BIG
-        return u[keep] - c[keep]
-
-    def upper_jac(x):
-        _, J, _, u = tr.inequalities(x)
-        return -J[u < BIG]
-
-    def lower_fun(x):
-        c, _, lo, _ = tr.inequalities(x)
-        keep = lo > -BIG
-        return c[keep] - lo[keep]
-
-    def lower_jac(x):
-        _, J, lo, _ = tr.inequalities(x)
-        return J[lo > -BIG]
-
-    constraints = [{"type": "ineq", "fun": upper_fun, "jac": upper_jac},
-                   {"type": "ineq", "fun": lower_fun, "jac": lower_jac}]
-    if len(b):
-        constraints.append({"type": "eq", "fun": lambda x: A @ x - b, "jac": lambda x: A})
-
-    def callback(x):
-        record = {"iteration": len(history) + 1, "cost": tr.objective(x)[0],
-                  "violation": _violation(tr, x)}
-        history.append(record)
+    def callback(info: IterationInfo) -> None:
+        history.append({"iteration": info.iteration, "cost": info.f,
+                        "violation": info.max_violation, "step": info.step_norm,
+                        "kkt": info.kkt, "alpha": info.alpha})
         if progress:
-            progress(f"slsqp {record['iteration']:3d}  cost {record['cost']:.6e}  "
-                     f"viol {record['violation']:.2e}")
+            if info.iteration == 0:
+                progress(f"{name}: " + IterationInfo.header())
+            progress(f"{name}: " + info.format())
 
-    lb, ub = tr.bounds()
-    started = time.perf_counter()
-    res = minimize(lambda x: tr.objective(x), x0, jac=True, method="SLSQP",
-                   bounds=list(zip(lb, ub, strict=True)), constraints=constraints,
-                   callback=callback,
-                   options={"maxiter": options.max_iter, "ftol": options.tolerance})
-    wall = time.perf_counter() - started
-    viol = _violation(tr, res.x)
-    if res.status == 0:
-        status = "optimal" if viol <= options.feasibility * 10 else "infeasible"
-    elif res.status == 9:
-        status = "iteration_limit"
-    elif res.status in (4, 3):  # inequality constraints incompatible / LSQ singular
-        status = "infeasible"
-    else:
-        status = "error"
-    return Outcome(x=res.x, status=status, message=f"SLSQP: {res.message}",
-                   iterations=int(res.nit), wall_time=wall, history=history)
-
-
-def _sqp(tr: Transcription, x0: np.ndarray, options: SolverOptions,
-         progress: Callable[[str], None] | None) -> Outcome:
-    raise NotImplementedError("SQP back end pending")
+    hessian = options.hessian if transcription.least_squares else "bfgs"
+    settings = SQPOptions(max_iter=options.max_iter, kkt_tol=options.tolerance,
+                          feas_tol=options.feasibility, hessian=hessian, callback=callback)
+    solve = solve_slsqp if name == "slsqp" else solve_sqp
+    result = solve(problem, np.asarray(x0, dtype=float), settings)
+    return Outcome(x=result.x, status=result.status, message=f"{name}: {result.message}",
+                   iterations=result.iterations, wall_time=result.wall_time, history=history)

@@ -3,10 +3,10 @@
 Cases, all on one batch of 41 samples, timed round-robin in one run (so that machine load
 affects them alike) and reported as the median over repeats:
 
-* ``3R``: planar 3R chain about z, links 1 m long, 10 kg thin rods, gravity -y.
-* ``3R+2 fict``: the same with two zero-mass prismatic joints (x, y: the in-plane
-  constraint force at joint 3) inserted before joint 3, built directly with Pinocchio.
-* ``25-DOF``: a random revolute/prismatic chain.
+* ``3R``: the bundled planar 3R table (the paper's Table 1) via DH -> URDF -> Pinocchio.
+* ``3R+2 fict``: the same extended with the paper's two prismatic fictitious joints
+  (Table 2, in-plane constraint force at joint 3, child side).
+* ``25-DOF``: a random spatial DH chain (every fifth joint prismatic).
 
 Each case carries one tip load, world-fixed or local-fixed, to show the cost of the
 derivative correction for world-fixed loads. ``pin loop`` is a bare Python loop over
@@ -26,50 +26,36 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
+from fictload.dh import DHJoint, DHTable
 from fictload.dynamics import InverseDynamics
 from fictload.loads import ExternalLoad
+from fictload.model import model_from_table
 
 SAMPLES = 41
 
 
-def rod(mass: float, length: float) -> pin.Inertia:
-    """Thin rod along x from the joint origin: centre at L/2, m L^2 / 12 about y and z."""
-    transverse = mass * length**2 / 12.0
-    return pin.Inertia(mass, np.array([length / 2, 0, 0]), np.diag([0.0, transverse, transverse]))
-
-
-def planar_3r(fictitious: bool) -> pin.Model:
-    model = pin.Model()
-    model.name = "3R+2 fict" if fictitious else "3R"
-    parent = 0
-    for i in range(3):
-        placement = pin.SE3(np.eye(3), np.array([1.0 if i else 0.0, 0, 0]))
-        if i == 2 and fictitious:
-            # Zero-mass prismatic joints along x and y at the origin of joint 3.
-            parent = model.addJoint(parent, pin.JointModelPX(), placement, "joint3_fict_fx")
-            parent = model.addJoint(
-                parent, pin.JointModelPY(), pin.SE3.Identity(), "joint3_fict_fy"
-            )
-            placement = pin.SE3.Identity()
-        parent = model.addJoint(parent, pin.JointModelRZ(), placement, f"joint{i + 1}")
-        model.appendBodyToJoint(parent, rod(10.0, 1.0), pin.SE3.Identity())
-        model.addBodyFrame(f"link{i + 1}", parent, pin.SE3.Identity(), model.addJointFrame(parent))
-    model.gravity = pin.Motion(np.array([0.0, -9.81, 0.0, 0.0, 0.0, 0.0]))
-    return model
+def bundled_3r(fictitious: bool) -> pin.Model:
+    """The bundled 3R table through the DH -> URDF -> Pinocchio path, optionally extended."""
+    robot = model_from_table(bundled_table("planar3r"), PAPER_3R_FICTITIOUS if fictitious else ())
+    robot.model.name = "3R+2 fict" if fictitious else "3R"
+    return robot.model
 
 
 def random_chain(dof: int, seed: int = 0) -> pin.Model:
+    """A random spatial DH chain (revolute and prismatic), converted like any table."""
     rng = np.random.default_rng(seed)
-    kinds = [pin.JointModelRX, pin.JointModelRY, pin.JointModelRZ, pin.JointModelPZ]
-    model = pin.Model()
+    inertia = np.diag([0.02, 0.03, 0.04])
+    joints = tuple(
+        DHJoint(f"j{i + 1}", type="prismatic" if i % 5 == 4 else "revolute",
+                theta=float(rng.uniform(-np.pi, np.pi)), d=float(rng.uniform(-0.2, 0.2)),
+                a=float(rng.uniform(0.05, 0.3)),
+                alpha=float(rng.choice([0, np.pi / 2, -np.pi / 2])),
+                mass=float(rng.uniform(0.5, 3.0)), com=rng.uniform(-0.1, 0.1, 3), inertia=inertia)
+        for i in range(dof))
+    model = model_from_table(DHTable(name=f"{dof}-DOF", convention="standard",
+                                     joints=joints)).model
     model.name = f"{dof}-DOF"
-    parent = 0
-    for i in range(dof):
-        placement = pin.SE3(pin.exp3(rng.normal(size=3)), rng.uniform(-0.3, 0.3, 3))
-        parent = model.addJoint(parent, kinds[rng.integers(len(kinds))](), placement, f"j{i}")
-        inertia = pin.Inertia(rng.uniform(0.5, 3), rng.uniform(-0.1, 0.1, 3), np.eye(3) * 0.01)
-        model.appendBodyToJoint(parent, inertia, pin.SE3.Identity())
-        model.addBodyFrame(f"link{i + 1}", parent, pin.SE3.Identity(), model.addJointFrame(parent))
     return model
 
 
@@ -90,7 +76,7 @@ def main() -> None:
     args = parser.parse_args()
 
     rng = np.random.default_rng(1)
-    models = [planar_3r(False), planar_3r(True), random_chain(25)]
+    models = [bundled_3r(False), bundled_3r(True), random_chain(25)]
     cases: dict[str, Callable[[], object]] = {}
     rows = []
     for model in models:
