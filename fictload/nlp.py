@@ -56,7 +56,7 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         return np.sqrt(2.0) * r, np.sqrt(2.0) * jr
 
     def inf(v):
-        return np.where(np.abs(v) >= BIG, np.sign(v) * np.inf, v)
+        return np.where(v >= BIG, np.inf, np.where(v <= -BIG, -np.inf, v))
 
     return NLPProblem(
         n=tr.n,

@@ -67,9 +67,12 @@ class StaticAnalysis:
         self.data = robot.model.createData()
         effort = np.asarray(effort, dtype=float)[self.real]
         self.limited = np.isfinite(effort)
-        # Joints without a limit are weighted by the largest limit (or 1 N m).
-        finite = effort[self.limited]
-        self.scale = np.where(self.limited, effort, finite.max() if finite.size else 1.0)
+        # Torques are compared relative to a strength: the task's limit, else the model's
+        # own, else the largest known one (or 1 N m); this keeps the IK cost O(1).
+        model_effort = np.asarray(robot.effort, dtype=float)[self.real]
+        known = np.where(self.limited, effort, model_effort)
+        finite = known[np.isfinite(known)]
+        self.scale = np.where(np.isfinite(known), known, finite.max() if finite.size else 1.0)
         self.lower = np.maximum(robot.lower[self.real], -10 * np.pi)
         self.upper = np.minimum(robot.upper[self.real], 10 * np.pi)
         self.axes = self._task_axes()
