@@ -244,8 +244,9 @@ class BSplineBasis:
         t = self._validated_times(t)
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[0] != t.size:
-            raise ValueError(f"q must have shape (len(t), n_joints) = ({t.size}, n_joints), "
-                             f"got {q.shape}")
+            raise ValueError(
+                f"q must have shape (len(t), n_joints) = ({t.size}, n_joints), got {q.shape}"
+            )
         b0, _, _ = self.matrices(t)
         # Rest-to-rest: P = E @ R, where E duplicates the first and last of the free rows.
         expand = np.eye(self.n_control)

@@ -278,6 +278,10 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("task", help="task file (YAML)")
     ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
     ch.set_defaults(func=cmd_check)
+
+    from .sweep import add_sweep_parser
+
+    add_sweep_parser(sub)
     return parser
 
 

@@ -28,7 +28,7 @@ TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
 SOLVERS = ("sqp", "slsqp")
-HESSIANS = ("gauss_newton", "bfgs")
+HESSIANS = ("gauss_newton", "gauss_newton_bfgs", "bfgs")
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,14 +125,15 @@ class SolverOptions:
     """How to solve the transcribed problem.
 
     Attributes:
-        name: ``sqp`` (ours, ProxSuite QPs) or ``slsqp`` (scipy baseline).
+        name: ``slsqp`` (scipy's SLSQP, the default: it converges on every bundled task)
+            or ``sqp`` (ours, on ProxSuite QPs; see the README for its current limits).
         max_iter: Iteration limit.
         tolerance: KKT (optimality) tolerance, relative.
         feasibility: Constraint-violation tolerance (on scaled constraints).
         hessian: ``gauss_newton`` (energy cost only) or ``bfgs``.
     """
 
-    name: str = "sqp"
+    name: str = "slsqp"
     max_iter: int = 200
     tolerance: float = 1e-6
     feasibility: float = 1e-6
@@ -385,7 +386,7 @@ class _TaskReader:
         solver = self.keys(d.get("solver", {}), {"name", "max_iter", "tolerance",
                                                  "feasibility", "hessian"}, "solver")
         options = SolverOptions(
-            name=self.choice(solver.get("name", "sqp"), SOLVERS, "solver.name"),
+            name=self.choice(solver.get("name", "slsqp"), SOLVERS, "solver.name"),
             max_iter=self.integer(solver.get("max_iter", 200), "solver.max_iter", 1),
             tolerance=self.number(solver.get("tolerance", 1e-6), "solver.tolerance", True),
             feasibility=self.number(solver.get("feasibility", 1e-6), "solver.feasibility",

@@ -119,6 +119,9 @@ class Transcription:
         self.cost_scale = 1.0
         if task.path is not None:
             self.path_points = task.path.at(self.times / task.duration)
+            self.path_basis, self.path_half_width = self._path_basis()
+        if task.orientation is not None:
+            self.orientation_basis = self._orientation_basis()
 
     # ---------------------------------------------------------------- variables
 
@@ -276,10 +279,11 @@ class Transcription:
             names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
             names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
         if self.task.path is not None:
-            names += [("path", "", k) for k in range(n)]
+            names += [("path", "", k) for k in range(n) for _ in self.path_basis]
             if self.task.path.timing == "free":
                 names += [("path", "", k) for k in range(n)]
         if self.task.orientation is not None:
+            names += [("orientation", "", k) for k in range(n) for _ in self.orientation_basis]
             names += [("orientation", "", k) for k in range(n)]
         for joint, spec in self.task.constraint_load_limits.items():
             for kind in spec:
@@ -314,34 +318,40 @@ class Transcription:
                 -dtau - (ddown / curve.speed)[:, None] * dvel, -BIG, 1.0)
         path = self.task.path
         if path is not None:
-            eps2 = path.tolerance**2
+            # Eq. 16's ball |x - path| <= eps through its inscribed box along the directions
+            # the end effector can move in (components within eps / sqrt(m)): a squared-norm
+            # row has a vanishing gradient on the path and curvature 2 / eps^2, which
+            # Gauss–Newton steps cannot see; the box linearises like the kinematics.
+            basis, half = self.path_basis, self.path_half_width
             if path.timing == "free":
                 start, end = path.points[0], path.points[-1]
-                axis = (end - start) / np.linalg.norm(end - start)
+                length = float(np.linalg.norm(end - start))
                 rel = e.position - start
-                perp = rel - np.outer(rel @ axis, axis)
-                along = rel @ axis
-                add(np.sum(perp**2, axis=1) / eps2,
-                    2.0 * np.einsum("ki,kin->kn", perp, e.dposition) / eps2, -BIG, 1.0)
-                length = np.linalg.norm(end - start)
-                add(along / length, np.einsum("i,kin->kn", axis, e.dposition) / length,
-                    0.0, 1.0)
-                # Ends fixed: the distance rows above become point rows at t = 0 and T.
-                c[-2][[0, -1]] = np.sum((e.position[[0, -1]] - path.points[[0, -1]])**2,
-                                        axis=1) / eps2
-                jac[-2][[0, -1]] = 2.0 * np.einsum(
-                    "ki,kin->kn", e.position[[0, -1]] - path.points[[0, -1]],
-                    e.dposition[[0, -1]]) / eps2
+                add((rel @ basis.T).reshape(-1) / half,
+                    np.einsum("mi,kin->kmn", basis, e.dposition).reshape(-1, self.n) / half,
+                    -1.0, 1.0)
+                axis = (end - start) / length
+                slack = half / length
+                low = np.zeros(len(rel))
+                high = np.ones(len(rel))
+                low[0], high[0], low[-1], high[-1] = -slack, slack, 1.0 - slack, 1.0 + slack
+                add(rel @ axis / length, np.einsum("i,kin->kn", axis, e.dposition) / length,
+                    low, high)
             else:
                 diff = e.position - self.path_points
-                add(np.sum(diff**2, axis=1) / eps2,
-                    2.0 * np.einsum("ki,kin->kn", diff, e.dposition) / eps2, -BIG, 1.0)
+                add((diff @ basis.T).reshape(-1) / half,
+                    np.einsum("mi,kin->kmn", basis, e.dposition).reshape(-1, self.n) / half,
+                    -1.0, 1.0)
         orient = self.task.orientation
         if orient is not None:
+            # The axis stays in a cone of half-angle tol around d: its components across d
+            # within sin(tol) / sqrt(m), and it points along d, not against it.
+            basis, half = self.orientation_basis, np.sin(orient.tolerance)
+            half /= np.sqrt(max(len(basis), 1))
+            add((e.axis @ basis.T).reshape(-1) / half,
+                np.einsum("mi,kin->kmn", basis, e.daxis).reshape(-1, self.n) / half, -1.0, 1.0)
             direction = np.array(orient.direction)
-            slack = 1.0 - np.cos(orient.tolerance)
-            add((1.0 - e.axis @ direction) / slack,
-                -np.einsum("i,kin->kn", direction, e.daxis) / slack, -BIG, 1.0)
+            add(e.axis @ direction, np.einsum("i,kin->kn", direction, e.daxis), 0.0, BIG)
         for joint, spec in self.task.constraint_load_limits.items():
             for kind, limit in spec.items():
                 rows = self._load_component_rows(joint, kind)
@@ -353,6 +363,60 @@ class Transcription:
             return np.zeros(0), np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
         return (np.concatenate(c), np.concatenate(jac), np.concatenate(lo),
                 np.concatenate(hi))
+
+    def _moving_directions(self, candidates: np.ndarray, jacobian: str) -> np.ndarray:
+        """The candidate unit directions (rows) along which the end effector can move.
+
+        A planar arm cannot move out of its plane: that row would be constant, with a zero
+        gradient, and is dropped (checked at a few deterministic configurations).
+        """
+        rng = np.random.default_rng(0)
+        lower = np.maximum(self.robot.lower, -np.pi)
+        upper = np.minimum(self.robot.upper, np.pi)
+        q = np.zeros((5, self.nv))
+        q[:, self.real] = rng.uniform(lower[self.real], upper[self.real], (5, len(self.real)))
+        _, jac_p, _, jac_w = self._kinematics(q)
+        jac = jac_p if jacobian == "position" else jac_w
+        motion = np.abs(np.einsum("mi,kij->mkj", candidates, jac)).sum(axis=(1, 2))
+        return candidates[motion > 1e-9]
+
+    def _path_basis(self) -> tuple[np.ndarray, float]:
+        """Directions constrained by the path and the box half-width [m]."""
+        path = self.task.path
+        if path.timing == "free":
+            axis = path.points[-1] - path.points[0]
+            axis /= np.linalg.norm(axis)
+            # Two unit vectors across the line.
+            helper = np.eye(3)[int(np.argmin(np.abs(axis)))]
+            first = np.cross(axis, helper)
+            first /= np.linalg.norm(first)
+            candidates = np.array([first, np.cross(axis, first)])
+        else:
+            candidates = np.eye(3)
+        basis = self._moving_directions(candidates, "position")
+        fixed = [c for c in candidates if not any(np.allclose(c, b) for b in basis)]
+        if fixed:
+            q = np.zeros((1, self.nv))
+            reach = self._kinematics(q)[0][0]
+            for direction in fixed:
+                offset = (self.path_points - reach) @ direction
+                if np.abs(offset).max() > path.tolerance:
+                    raise TaskError(f"{self.task.source}: field 'path': the end effector "
+                                    f"cannot move along {np.round(direction, 6).tolist()}, "
+                                    f"but the path leaves its reach by "
+                                    f"{np.abs(offset).max():.4g} m in that direction")
+        if len(basis) == 0:
+            raise TaskError(f"{self.task.source}: field 'end_effector': the end effector "
+                            "cannot move at all")
+        return basis, path.tolerance / np.sqrt(len(basis))
+
+    def _orientation_basis(self) -> np.ndarray:
+        """Unit vectors across the orientation direction the axis can move along."""
+        d = np.array(self.task.orientation.direction)
+        helper = np.eye(3)[int(np.argmin(np.abs(d)))]
+        first = np.cross(d, helper)
+        first /= np.linalg.norm(first)
+        return self._moving_directions(np.array([first, np.cross(d, first)]), "axis")
 
     def _velocity_jacobian(self, index: int) -> np.ndarray:
         """d q'_index(t_k) / d x, (N, n)."""

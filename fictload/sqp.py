@@ -1,0 +1,1012 @@
+"""Dense line-search SQP with ProxSuite QP subproblems, plus a SciPy SLSQP baseline.
+
+Problem solved::
+
+    minimise    f(x) = objective(x) + 0.5 * ||residual(x)||^2
+    subject to  c_eq(x) = 0,   l_in <= c_in(x) <= u_in,   lb <= x <= ub.
+
+Either part of ``f`` may be omitted; weighted least squares ``sum_k w_k r_k^2`` are
+expressed by returning ``sqrt(2 w_k) r_k`` from ``residual``. All constraint values and
+Jacobians come from one callback because in the motion-planning application a single
+dynamics pass produces all of them.
+
+Algorithm (one major iteration at ``x_k``; ``v(x)`` is the largest constraint violation
+and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
+
+1. Solve the QP  ``min 0.5 p'Bp + g'p  s.t.  J_eq p = -c_eq,
+   l_in - c_in <= J_in p <= u_in - c_in,  lb - x <= p <= ub - x``
+   with ``B`` a damped-BFGS or Gauss-Newton approximation of the Lagrangian Hessian.
+2. Elastic mode (after SNOPT): if that QP is not solved (infeasible linearisation, or
+   ProxSuite's iteration cap) or its multipliers explode (nearly inconsistent
+   linearisation), switch to the relaxed QP  ``min 0.5 p'Bp + g'p + mu * m(p)`` with a
+   single slack ``t >= m(p)``, and stay in elastic mode until ``x`` is feasible.
+   ``mu`` is raised until the step removes a fair share of the linearised violation that
+   a proximal feasibility step ``p_F = argmin m(p) + 0.5 v |p|^2`` removes (steering, after
+   Byrd, Nocedal & Waltz). ``p_F = 0`` at an infeasible ``x`` means that ``x`` is a
+   stationary point of ``v``: the problem is reported (locally) infeasible.
+3. Armijo backtracking on the exact penalty merit ``phi(x) = f(x) + mu * v(x)``; ``mu`` is
+   increased whenever needed to make the step a descent direction (Nocedal & Wright,
+   eq. 18.36), and one second-order correction is tried when the full step fails
+   (avoids the Maratos effect).
+
+The l-infinity (not l1) violation is used throughout because its elastic QP needs one
+slack instead of two per constraint row, which matters with hundreds of torque-limit rows.
+The solver stops on the KKT conditions, scaled by ``max(1, ||grad f||_inf)``, evaluated at
+``x_k`` with the multipliers of the QP solved there.
+
+Iterates always satisfy the bounds ``lb <= x <= ub`` (``x0`` is clipped).
+
+Multiplier sign convention (ProxSuite's, verified on small QPs, used for all results)::
+
+    grad f(x) + J_eq(x)' y + J_in(x)' z_in + z_box = 0,
+
+``z_in[i] > 0`` when the upper bound ``u_in[i]`` is active and ``< 0`` when the lower bound
+is active (same for ``z_box`` and ``lb``/``ub``); ``y`` has no sign restriction.
+ProxSuite's dense QP with ``box_constraints=True`` returns ``results.z`` of length
+``n_in + n``: general inequality duals first, box duals last.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import proxsuite
+from scipy.optimize import minimize
+
+# ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
+_proxqp = proxsuite.proxqp
+
+# ProxSuite must never see infinities; this stands in for them.
+_BIG = 1e20
+
+ObjectiveFn = Callable[[np.ndarray], tuple[float, np.ndarray]]
+ResidualFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+ConstraintsFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+Status = Literal["optimal", "infeasible", "iteration_limit", "error"]
+HessianKind = Literal["bfgs", "gauss_newton", "gauss_newton_bfgs"]
+
+
+def _bound_array(value: np.ndarray | float | None, size: int, default: float,
+                 name: str) -> np.ndarray:
+    if value is None:
+        return np.full(size, default)
+    array = np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 \
+        else np.asarray(value, dtype=float)
+    if array.shape != (size,):
+        raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
+    if np.any(np.isnan(array)):
+        raise ValueError(f"{name} contains NaN")
+    return array.copy()
+
+
+@dataclass(frozen=True)
+class NLPProblem:
+    """Smooth nonlinear program ``min f(x) s.t. c_eq = 0, l_in <= c_in <= u_in, lb <= x <= ub``.
+
+    Bounds may be infinite (``np.inf``); ``None`` means unbounded.
+
+    Attributes:
+        n: Number of variables.
+        objective: ``x (n,) -> (f, grad (n,))`` or None.
+        residual: ``x (n,) -> (r (n_r,), J_r (n_r, n))`` or None; contributes
+            ``0.5 * ||r||^2`` to ``f`` and enables the Gauss-Newton Hessian.
+        constraints: ``x (n,) -> (c_eq (n_eq,), J_eq (n_eq, n), c_in (n_in,), J_in (n_in, n))``
+            or None when ``n_eq == n_in == 0``.
+        n_eq: Number of equality constraints.
+        n_in: Number of (two-sided) inequality constraints.
+        l_in: Lower bounds of ``c_in``, shape ``(n_in,)``.
+        u_in: Upper bounds of ``c_in``, shape ``(n_in,)``.
+        lb: Lower variable bounds, shape ``(n,)``.
+        ub: Upper variable bounds, shape ``(n,)``.
+    """
+
+    n: int
+    objective: ObjectiveFn | None = None
+    residual: ResidualFn | None = None
+    constraints: ConstraintsFn | None = None
+    n_eq: int = 0
+    n_in: int = 0
+    l_in: np.ndarray | None = None
+    u_in: np.ndarray | None = None
+    lb: np.ndarray | None = None
+    ub: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.n < 1 or self.n_eq < 0 or self.n_in < 0:
+            raise ValueError(f"need n >= 1, n_eq >= 0, n_in >= 0; got n={self.n}, "
+                             f"n_eq={self.n_eq}, n_in={self.n_in}")
+        if self.objective is None and self.residual is None:
+            raise ValueError("give at least one of objective and residual")
+        if self.constraints is None and self.n_eq + self.n_in > 0:
+            raise ValueError("n_eq/n_in > 0 but no constraints callable given")
+        bounds = {
+            "l_in": _bound_array(self.l_in, self.n_in, -np.inf, "l_in"),
+            "u_in": _bound_array(self.u_in, self.n_in, np.inf, "u_in"),
+            "lb": _bound_array(self.lb, self.n, -np.inf, "lb"),
+            "ub": _bound_array(self.ub, self.n, np.inf, "ub"),
+        }
+        for lower, upper in (("l_in", "u_in"), ("lb", "ub")):
+            if np.any(bounds[lower] > bounds[upper]):
+                raise ValueError(f"{lower} must be <= {upper} elementwise")
+        for name, value in bounds.items():
+            object.__setattr__(self, name, value)
+
+
+@dataclass(frozen=True)
+class IterationInfo:
+    """Progress record of one major iteration (values at the iterate ``x_k``).
+
+    Attributes:
+        iteration: Major iteration index ``k`` (number of steps taken before it).
+        f: Objective value.
+        max_violation: Largest constraint or bound violation.
+        step_norm: Max-norm of the step taken from ``x_k`` (0 if none was taken).
+        kkt: Scaled KKT residual (stationarity and complementarity) with the QP multipliers.
+        merit: Exact penalty merit ``f + penalty * v`` (``v``: largest violation).
+        alpha: Accepted line-search step length (0 if no step was taken).
+        penalty: Merit penalty parameter ``mu`` used for the step.
+        elastic: Whether the step came from elastic mode (relaxed QP).
+        qp_iterations: ProxSuite iterations spent in this major iteration.
+    """
+
+    iteration: int
+    f: float
+    max_violation: float
+    step_norm: float
+    kkt: float
+    merit: float
+    alpha: float
+    penalty: float
+    elastic: bool
+    qp_iterations: int
+
+    def format(self) -> str:
+        """One fixed-width progress line (see :meth:`header`)."""
+        return (f"{self.iteration:5d} {self.f:14.7e} {self.max_violation:9.2e} "
+                f"{self.step_norm:9.2e} {self.kkt:9.2e} {self.merit:14.7e} {self.alpha:8.2e} "
+                f"{self.penalty:8.1e} {'E' if self.elastic else ' '} {self.qp_iterations:5d}")
+
+    @staticmethod
+    def header() -> str:
+        """Column titles matching :meth:`format`."""
+        return (" iter              f  max_viol      step       kkt          merit    alpha "
+                "penalty    qp_it")
+
+
+@dataclass(frozen=True)
+class SQPOptions:
+    """Settings of :func:`solve_sqp` (and the applicable ones of :func:`solve_slsqp`).
+
+    Attributes:
+        max_iter: Maximum number of major iterations (steps).
+        kkt_tol: Tolerance on the KKT residual, scaled by ``max(1, ||grad f||_inf)``.
+        feas_tol: Tolerance on the largest absolute constraint violation.
+        step_tol: Stop when ``||p||_inf <= step_tol * (1 + ||x||_inf)`` at a feasible point.
+        infeasibility_tol: Declare the problem infeasible at an infeasible point when the
+            proximal feasibility step ``p_F`` (module docstring), roughly
+            ``|grad v| / v``, is shorter than this (max-norm).
+        hessian: "bfgs" (damped BFGS of the Lagrangian) or "gauss_newton"
+            (``J_r' J_r``, needs ``residual``; ignores curvature of ``objective`` and of
+            the constraints).
+        gauss_newton_regularization: Diagonal shift of ``J_r' J_r``, relative to its largest
+            diagonal entry. It only changes the steps, not the solution, and keeps the QP
+            conditioned well enough for ProxSuite (1e-8 cost ~20x more QP iterations than
+            1e-6 on a motion-planning QP).
+        initial_penalty: Initial merit penalty ``mu``.
+        max_penalty: Upper limit of ``mu``.
+        multiplier_limit: Enter elastic mode when QP multipliers exceed
+            ``multiplier_limit * max(1, ||grad f||_inf)``.
+        armijo: Sufficient-decrease constant of the line search.
+        max_line_search: Maximum number of trial points per line search.
+        second_order_correction: Try one second-order correction when the full step fails.
+        trust_radius: Initial l-infinity bound on the QP step (``inf``: none). With a
+            Gauss-Newton Hessian, which ignores the constraints' curvature, unbounded QP
+            steps are long and the line search then cuts them to a few percent; a radius
+            that doubles after full steps near it and shrinks to the accepted step
+            otherwise keeps the QP model where it is valid (trust-region safeguard).
+        min_trust_radius: Smallest radius.
+        qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
+        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration.
+        qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
+            ill-conditioned planning QPs stalled above it until the iteration cap).
+        verbose: Print one progress line per iteration.
+        callback: Called with an :class:`IterationInfo` after every iteration.
+    """
+
+    max_iter: int = 200
+    kkt_tol: float = 1e-6
+    feas_tol: float = 1e-6
+    step_tol: float = 1e-12
+    infeasibility_tol: float = 1e-6
+    hessian: HessianKind = "bfgs"
+    gauss_newton_regularization: float = 1e-6
+    initial_penalty: float = 1.0
+    max_penalty: float = 1e10
+    multiplier_limit: float = 1e4
+    armijo: float = 1e-4
+    max_line_search: int = 40
+    second_order_correction: bool = True
+    trust_radius: float = np.inf
+    min_trust_radius: float = 1e-8
+    qp_max_iter: int = 200
+    qp_max_inner_iter: int = 50
+    qp_tol: float = 1e-8
+    verbose: bool = False
+    callback: Callable[[IterationInfo], None] | None = None
+
+    def __post_init__(self) -> None:
+        if self.hessian not in ("bfgs", "gauss_newton", "gauss_newton_bfgs"):
+            raise ValueError(f"hessian must be 'bfgs' or 'gauss_newton', got {self.hessian!r}")
+        if (self.max_iter < 0 or self.max_line_search < 1 or self.qp_max_iter < 1
+                or self.qp_max_inner_iter < 1):
+            raise ValueError("max_iter must be >= 0; max_line_search and the qp caps >= 1")
+
+
+@dataclass(frozen=True)
+class Multipliers:
+    """Lagrange multipliers (sign convention in the module docstring).
+
+    Attributes:
+        eq: Equality multipliers ``y``, shape ``(n_eq,)``.
+        ineq: Inequality multipliers ``z_in``, shape ``(n_in,)``; > 0 at active upper bounds.
+        box: Bound multipliers ``z_box``, shape ``(n,)``; > 0 at active upper bounds.
+    """
+
+    eq: np.ndarray
+    ineq: np.ndarray
+    box: np.ndarray
+
+
+@dataclass(frozen=True)
+class SQPResult:
+    """Outcome of :func:`solve_sqp` or :func:`solve_slsqp`.
+
+    Attributes:
+        x: Final iterate, shape ``(n,)``.
+        f: Objective at ``x``.
+        status: "optimal", "infeasible" (locally: ``x`` minimises the violation),
+            "iteration_limit" or "error".
+        iterations: Number of major iterations (steps) taken.
+        multipliers: Lagrange multipliers at ``x``.
+        kkt_residual: Scaled KKT residual at ``x``.
+        max_violation: Largest constraint or bound violation at ``x``.
+        wall_time: Elapsed time [s].
+        history: One record per major iteration.
+        message: Human-readable reason for termination.
+        n_evaluations: Number of problem evaluations (objective + constraints together).
+    """
+
+    x: np.ndarray
+    f: float
+    status: Status
+    iterations: int
+    multipliers: Multipliers
+    kkt_residual: float
+    max_violation: float
+    wall_time: float
+    history: tuple[IterationInfo, ...]
+    message: str
+    n_evaluations: int
+
+    @property
+    def success(self) -> bool:
+        """True when ``status == "optimal"``."""
+        return self.status == "optimal"
+
+
+# --------------------------------------------------------------------------------------
+# Problem evaluation and optimality measures
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _Evaluation:
+    """Everything the solver needs at one point."""
+
+    x: np.ndarray
+    f: float
+    grad: np.ndarray
+    c_eq: np.ndarray
+    J_eq: np.ndarray
+    c_in: np.ndarray
+    J_in: np.ndarray
+    J_r: np.ndarray | None
+    violation: float  # largest constraint violation (bounds hold by construction)
+    max_violation: float
+
+    @property
+    def finite(self) -> bool:
+        arrays = (self.grad, self.c_eq, self.J_eq, self.c_in, self.J_in)
+        return bool(np.isfinite(self.f) and all(np.all(np.isfinite(a)) for a in arrays))
+
+
+def _checked(array: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
+    array = np.asarray(array, dtype=float)
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    return array
+
+
+def _constraint_violation(c_eq: np.ndarray, c_in: np.ndarray, l_in: np.ndarray,
+                          u_in: np.ndarray) -> np.ndarray:
+    """Elementwise violation of ``c_eq = 0`` and ``l_in <= c_in <= u_in``, shape (n_eq+n_in,)."""
+    return np.concatenate([np.abs(c_eq), np.maximum(0.0, np.maximum(l_in - c_in, c_in - u_in))])
+
+
+def _evaluate(problem: NLPProblem, x: np.ndarray) -> _Evaluation:
+    """Evaluates objective, residual and constraints (with derivatives) at ``x``."""
+    n = problem.n
+    f, grad = 0.0, np.zeros(n)
+    r, J_r = None, None
+    if problem.objective is not None:
+        f_obj, g_obj = problem.objective(x)
+        f, grad = float(f_obj), _checked(g_obj, (n,), "objective gradient")
+    if problem.residual is not None:
+        r, J_r = problem.residual(x)
+        r = np.atleast_1d(np.asarray(r, dtype=float))
+        if r.ndim != 1:
+            raise ValueError(f"residual must have shape (n_r,), got {r.shape}")
+        J_r = _checked(J_r, (r.size, n), "residual Jacobian")
+        f += 0.5 * float(r @ r)
+        grad = grad + J_r.T @ r
+    if problem.constraints is not None:
+        c_eq, J_eq, c_in, J_in = problem.constraints(x)
+        c_eq = _checked(np.atleast_1d(c_eq), (problem.n_eq,), "c_eq")
+        J_eq = _checked(J_eq, (problem.n_eq, n), "J_eq")
+        c_in = _checked(np.atleast_1d(c_in), (problem.n_in,), "c_in")
+        J_in = _checked(J_in, (problem.n_in, n), "J_in")
+    else:
+        c_eq, J_eq, c_in, J_in = np.zeros(0), np.zeros((0, n)), np.zeros(0), np.zeros((0, n))
+    violation = _constraint_violation(c_eq, c_in, problem.l_in, problem.u_in)
+    bound_violation = np.maximum(0.0, np.maximum(problem.lb - x, x - problem.ub))
+    max_violation = float(np.max(np.concatenate([violation, bound_violation]), initial=0.0))
+    return _Evaluation(x=x, f=f, grad=grad, c_eq=c_eq, J_eq=J_eq, c_in=c_in, J_in=J_in, J_r=J_r,
+                       violation=float(np.max(violation, initial=0.0)),
+                       max_violation=max_violation)
+
+
+def _complementarity(z: np.ndarray, value: np.ndarray, lower: np.ndarray,
+                     upper: np.ndarray) -> float:
+    """Largest ``|z| * distance`` to the bound that the sign of ``z`` points at.
+
+    A multiplier on an infinite bound is an error of its own size.
+    """
+    def pairing(mask: np.ndarray, bound: np.ndarray) -> np.ndarray:
+        distance = np.where(np.abs(bound) >= _BIG, 1.0, np.abs(bound - value))
+        return np.where(mask, np.abs(z) * distance, 0.0)
+
+    products = np.maximum(pairing(z > 0, upper), pairing(z < 0, lower))
+    return float(np.max(products, initial=0.0))
+
+
+def _kkt_residual(problem: NLPProblem, ev: _Evaluation, mult: Multipliers) -> float:
+    """Max of Lagrangian stationarity and complementarity, over ``max(1, ||grad f||_inf)``."""
+    grad_lagrangian = ev.grad + ev.J_eq.T @ mult.eq + ev.J_in.T @ mult.ineq + mult.box
+    stationarity = float(np.max(np.abs(grad_lagrangian), initial=0.0))
+    complementarity = max(
+        _complementarity(mult.ineq, ev.c_in, problem.l_in, problem.u_in),
+        _complementarity(mult.box, ev.x, problem.lb, problem.ub),
+    )
+    return max(stationarity, complementarity) / max(1.0, float(np.max(np.abs(ev.grad))))
+
+
+# --------------------------------------------------------------------------------------
+# QP subproblems
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class _QPSolution:
+    solved: bool
+    status: str
+    iterations: int
+    x: np.ndarray
+    y: np.ndarray
+    z_in: np.ndarray
+    z_box: np.ndarray
+
+
+class _DenseQP:
+    """A ProxSuite dense QP of fixed size, created once and updated on every solve.
+
+    Warm starting from the previous result was measured to be unreliable on successive
+    SQP-like QPs (about a third of feasible QPs came back PRIMAL_INFEASIBLE, and an explicit
+    ``WARM_START`` guess drops the box duals from ``results.z``), so every solve is cold.
+    ``update(..., update_preconditioner=True)`` then reproduces a fresh ``init`` to round-off,
+    while without it the duals drift (~1e-7), hence the flag.
+    """
+
+    def __init__(self, n: int, n_eq: int, n_in: int, options: SQPOptions,
+                 detect_infeasibility: bool):
+        self.n, self.n_eq, self.n_in = n, n_eq, n_in
+        self._qp = _proxqp.dense.QP(n, n_eq, n_in, True)
+        settings = self._qp.settings
+        settings.eps_abs = options.qp_tol
+        settings.eps_rel = 0.0
+        # ``max_iter`` caps outer (ALM) iterations only; each may run ``max_iter_in`` inner
+        # ones, and nearly inconsistent QPs otherwise take ~1e6 iterations (seconds).
+        settings.max_iter = options.qp_max_iter
+        settings.max_iter_in = options.qp_max_inner_iter
+        settings.verbose = False
+        if not detect_infeasibility:
+            # With the default certificate tolerance (1e-4) ProxSuite was seen to declare
+            # feasible elastic QPs with nearly parallel rows PRIMAL_INFEASIBLE.
+            settings.eps_primal_inf = 1e-14
+            settings.frequence_infeasibility_check = 2**31 - 1
+        self._initialised = False
+
+    def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, C: np.ndarray,
+              lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
+              ub: np.ndarray) -> _QPSolution:
+        """Solves ``min 0.5 x'Hx + g'x  s.t.  Ax = b, lower <= Cx <= upper, lb <= x <= ub``."""
+        def finite(v: np.ndarray) -> np.ndarray:
+            return np.clip(v, -_BIG, _BIG)
+
+        data = (H, g, A, b, C, finite(lower), finite(upper), finite(lb), finite(ub))
+        if self._initialised:
+            self._qp.update(*data, update_preconditioner=True)
+        else:
+            self._qp.init(*data)
+            self._initialised = True
+        self._qp.solve()
+        results = self._qp.results
+        return _QPSolution(
+            solved=results.info.status == _proxqp.PROXQP_SOLVED,
+            status=str(results.info.status).rsplit(".", 1)[-1],
+            iterations=int(results.info.iter),
+            x=np.array(results.x),
+            y=np.array(results.y),
+            z_in=np.array(results.z[: self.n_in]),
+            z_box=np.array(results.z[self.n_in:]),
+        )
+
+
+@dataclass(frozen=True)
+class _Step:
+    p: np.ndarray
+    multipliers: Multipliers
+    linear_violation: float  # largest violation of the linearised constraints at p
+    elastic: bool
+    penalty: float
+    qp_iterations: int
+    infeasible: bool = False
+
+
+# --------------------------------------------------------------------------------------
+# SQP driver
+# --------------------------------------------------------------------------------------
+
+
+def _damped_bfgs_update(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Powell-damped BFGS update; keeps ``B`` positive definite whatever ``s'y`` is."""
+    Bs = B @ s
+    sBs = float(s @ Bs)
+    sy = float(s @ y)
+    if sBs <= 1e-300:
+        return B
+    theta = 1.0 if sy >= 0.2 * sBs else 0.8 * sBs / (sBs - sy)
+    r = theta * y + (1.0 - theta) * Bs
+    B_new = B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / float(s @ r)
+    return 0.5 * (B_new + B_new.T)
+
+
+@dataclass
+class _SQPState:
+    ev: _Evaluation
+    B: np.ndarray
+    penalty: float
+    elastic: bool = False
+    bfgs_scaled: bool = False
+    S: np.ndarray | None = None
+    n_evaluations: int = 1
+    history: list[IterationInfo] = field(default_factory=list)
+
+
+class _SQPSolver:
+    """Holds the problem, options and QP objects of one :func:`solve_sqp` run."""
+
+    def __init__(self, problem: NLPProblem, options: SQPOptions):
+        self.problem = problem
+        self.options = options
+        self.radius = options.trust_radius
+        self._qps: dict[tuple[int, int, int, bool], _DenseQP] = {}
+
+    # ---- QP plumbing -----------------------------------------------------------------
+
+    def _qp(self, n: int, n_eq: int, n_in: int, detect_infeasibility: bool) -> _DenseQP:
+        key = (n, n_eq, n_in, detect_infeasibility)
+        if key not in self._qps:
+            self._qps[key] = _DenseQP(n, n_eq, n_in, self.options, detect_infeasibility)
+        return self._qps[key]
+
+    def _linear_violation(self, ev: _Evaluation, p: np.ndarray) -> float:
+        pb = self.problem
+        return float(np.max(_constraint_violation(ev.c_eq + ev.J_eq @ p, ev.c_in + ev.J_in @ p,
+                                                  pb.l_in, pb.u_in), initial=0.0))
+
+    def _regular_qp(self, ev: _Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
+                    detect_infeasibility: bool = True) -> _QPSolution:
+        """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
+        pb = self.problem
+        lower, upper = self._step_box(ev)
+        keep = self._reachable_rows(ev.J_in, c_in, lower, upper)
+        sol = self._qp(pb.n, pb.n_eq, int(keep.sum()), detect_infeasibility).solve(
+            B, ev.grad, ev.J_eq, -c_eq, ev.J_in[keep], pb.l_in[keep] - c_in[keep],
+            pb.u_in[keep] - c_in[keep], lower, upper)
+        z_in = np.zeros(pb.n_in)
+        z_in[keep] = sol.z_in
+        return dataclasses.replace(sol, z_in=z_in)
+
+    def _reachable_rows(self, J: np.ndarray, c: np.ndarray, lower: np.ndarray,
+                        upper: np.ndarray) -> np.ndarray:
+        """Inequality rows that some step in the box [lower, upper] can make active.
+
+        A row whose linearisation stays strictly inside its bounds over the whole box
+        cannot change the QP's solution (its multiplier is 0), so it is left out: with a
+        trust radius this removes most torque-limit rows of a lightly loaded motion and
+        shrinks the dense QP accordingly.
+        """
+        pb = self.problem
+        if not np.isfinite(self.radius) or pb.n_in == 0:
+            return np.ones(pb.n_in, dtype=bool)
+        reach_hi = c + np.maximum(J * upper, J * lower).sum(axis=1)
+        reach_lo = c + np.minimum(J * upper, J * lower).sum(axis=1)
+        return (reach_hi >= pb.u_in) | (reach_lo <= pb.l_in)
+
+    def _step_box(self, ev: _Evaluation) -> tuple[np.ndarray, np.ndarray]:
+        """Bounds on the step: the variable bounds, within the trust radius."""
+        pb, radius = self.problem, self.radius
+        return np.maximum(pb.lb - ev.x, -radius), np.minimum(pb.ub - ev.x, radius)
+
+    def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
+                    weight: float) -> _QPSolution:
+        """``min 0.5 p'Hp + g'p + weight * m(p)`` over ``lb - x <= p <= ub - x``.
+
+        ``m(p)``, the largest violation of the linearised constraints, is modelled by one
+        slack ``t >= 0`` with ``|c_eq + J_eq p| <= t`` and
+        ``l_in - t <= c_in + J_in p <= u_in + t``, i.e. ``2 (n_eq + n_in)`` one-sided rows
+        on ``w = [p, t]``. (An l1 model needs two slacks per row: 721 instead of 92 QP
+        variables in a 7-joint planning test, and seconds per dense solve.) The returned
+        ``x`` is ``p`` only, and each constraint's multiplier is the sum over its two rows.
+        """
+        pb = self.problem
+        n, me, mi = pb.n, pb.n_eq, pb.n_in
+        # Dividing the objective by a large weight keeps ProxSuite converging (measured:
+        # weight 3e7 hit the iteration cap unscaled, 9 iterations scaled). The slack gets a
+        # little curvature, relative to H so as not to spoil its conditioning, because
+        # ProxSuite stalls on degenerate LP-like subproblems.
+        scale = max(1.0, weight)
+        H_w = np.zeros((n + 1, n + 1))
+        H_w[:n, :n] = H / scale
+        H_w[n, n] = 1e-6 * max(1.0, float(np.max(np.diag(H_w))))
+        g_w = np.append(g / scale, weight / scale)
+        J = np.vstack([ev.J_eq, ev.J_in])
+        slack = np.ones((me + mi, 1))
+        C_w = np.block([[J, -slack], [J, slack]])
+        big = np.full(me + mi, _BIG)
+        # Rows [J, -1]: c + Jp - t <= upper; rows [J, +1]: c + Jp + t >= lower.
+        upper = np.concatenate([-ev.c_eq, pb.u_in - ev.c_in])
+        lower = np.concatenate([-ev.c_eq, pb.l_in - ev.c_in])
+        lower_p, upper_p = self._step_box(ev)
+        lb_w = np.append(lower_p, 0.0)
+        ub_w = np.append(upper_p, _BIG)
+        # Feasible by construction: never let ProxSuite claim otherwise.
+        sol = self._qp(n + 1, 0, 2 * (me + mi), detect_infeasibility=False).solve(
+            H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
+            np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w)
+        rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:])
+        return _QPSolution(solved=sol.solved, status=sol.status, iterations=sol.iterations,
+                           x=sol.x[:n], y=rows[:me], z_in=rows[me:],
+                           z_box=scale * sol.z_box[:n])
+
+    # ---- search direction ------------------------------------------------------------
+
+    def _acceptable(self, ev: _Evaluation, sol: _QPSolution) -> bool:
+        """Whether a regular QP step can be used: solved, with multipliers of sane size."""
+        cap = self.options.multiplier_limit * max(1.0, float(np.max(np.abs(ev.grad))))
+        largest = max(np.max(np.abs(sol.y), initial=0.0), np.max(np.abs(sol.z_in), initial=0.0))
+        return sol.solved and largest <= cap
+
+    def _qp_step(self, ev: _Evaluation, sol: _QPSolution, elastic: bool, penalty: float,
+                 qp_iterations: int, infeasible: bool = False) -> _Step:
+        return _Step(p=sol.x, multipliers=Multipliers(sol.y, sol.z_in, sol.z_box),
+                     linear_violation=self._linear_violation(ev, sol.x), elastic=elastic,
+                     penalty=penalty, qp_iterations=qp_iterations, infeasible=infeasible)
+
+    def _step(self, state: _SQPState) -> _Step | None:
+        """Search direction at the current iterate, or None if no QP could be solved."""
+        ev, opts = state.ev, self.options
+        qp_iterations = 0
+        if ev.max_violation <= opts.feas_tol:
+            state.elastic = False
+        multipliers_exploded = False
+        if not state.elastic:
+            sol = self._regular_qp(ev, state.B, ev.c_eq, ev.c_in)
+            qp_iterations += sol.iterations
+            if self._acceptable(ev, sol):
+                return self._qp_step(ev, sol, False, state.penalty, qp_iterations)
+            # Stay elastic until feasible: near an infeasible point the regular QP is
+            # (nearly) inconsistent every time and only burns ProxSuite iterations.
+            state.elastic = True
+            multipliers_exploded = sol.solved
+
+        # Proximal feasibility step p_F = argmin m(p) + 0.5 v |p|^2 over the box: p_F = 0
+        # exactly when x is a stationary point of the violation v, and |p_F| ~ |grad v| / v
+        # is invariant to the scale of the constraints. (The unit-box LP usually used for
+        # this made ProxSuite hit its iteration cap.)
+        n = self.problem.n
+        # The proximal weight is floored: with v -> 0 the subproblem turns into a degenerate
+        # LP on which ProxSuite was seen to hit its iteration cap.
+        feasibility = self._elastic_qp(ev, max(ev.violation, 1e-3) * np.eye(n), np.zeros(n),
+                                       1.0)
+        qp_iterations += feasibility.iterations
+        if feasibility.solved:
+            feasibility_length = float(np.max(np.abs(feasibility.x)))
+            achievable = max(0.0, ev.violation - self._linear_violation(ev, feasibility.x))
+        else:
+            # No certificate either way: steer on the elastic QP alone.
+            feasibility_length, achievable = np.inf, 0.0
+        if (feasibility.solved and ev.max_violation > opts.feas_tol
+                and feasibility_length <= opts.infeasibility_tol):
+            # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0.
+            return self._qp_step(ev, feasibility, True, state.penalty, qp_iterations,
+                                 infeasible=True)
+
+        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feas_tol:
+            # The linearisation is consistent after all (ProxSuite's infeasibility verdict
+            # can be wrong, or we got here by staying elastic): re-solve the regular QP
+            # without infeasibility detection.
+            sol = self._regular_qp(ev, state.B, ev.c_eq, ev.c_in, detect_infeasibility=False)
+            qp_iterations += sol.iterations
+            if self._acceptable(ev, sol):
+                state.elastic = False
+                return self._qp_step(ev, sol, False, state.penalty, qp_iterations)
+
+        # Steering: raise the penalty until the step removes a fair share of the violation
+        # that a step of its length could remove (m is convex, so the step t * p_F,
+        # 0 <= t <= 1, removes at least t * achievable).
+        penalty = state.penalty
+        step = None
+        for _ in range(8):
+            sol = self._elastic_qp(ev, state.B, ev.grad, penalty)
+            qp_iterations += sol.iterations
+            if not sol.solved:
+                break
+            step = self._qp_step(ev, sol, True, penalty, qp_iterations)
+            ratio = min(1.0, float(np.max(np.abs(sol.x))) / max(feasibility_length, 1e-300))
+            if (penalty >= opts.max_penalty
+                    or ev.violation - step.linear_violation >= 0.1 * ratio * achievable):
+                break
+            penalty = min(10.0 * penalty, opts.max_penalty)
+        if step is None:
+            if not feasibility.solved:
+                return None
+            # Fall back on the feasibility step, a descent direction of the violation.
+            step = self._qp_step(ev, feasibility, True, penalty, qp_iterations)
+        return dataclasses.replace(step, qp_iterations=qp_iterations)
+
+    def _updated_penalty(self, ev: _Evaluation, step: _Step, B: np.ndarray) -> float:
+        """Smallest increase of ``mu`` making the step a descent direction of the merit.
+
+        Nocedal & Wright (18.36): ``mu >= (g'p + 0.5 p'Bp) / ((1 - 0.1) (v - m(p)))``
+        guarantees ``D phi <= -0.1 mu (v - m(p)) - 0.5 p'Bp``.
+        """
+        p = step.p
+        decrease = ev.violation - step.linear_violation
+        model = float(ev.grad @ p + 0.5 * p @ B @ p)
+        penalty = step.penalty
+        if decrease > 1e-14 * max(1.0, ev.violation) and model > 0.0:
+            required = model / (0.9 * decrease)
+            if required > penalty:
+                penalty = min(1.1 * required, self.options.max_penalty)
+        return penalty
+
+    # ---- line search -----------------------------------------------------------------
+
+    def _trial(self, state: _SQPState, x: np.ndarray) -> _Evaluation | None:
+        pb = self.problem
+        ev = _evaluate(pb, np.clip(x, pb.lb, pb.ub))
+        state.n_evaluations += 1
+        return ev if ev.finite else None
+
+    def _second_order_correction(self, state: _SQPState, trial: _Evaluation,
+                                 p: np.ndarray) -> np.ndarray | None:
+        """Step whose linearised constraints match the curvature seen at ``x + p``."""
+        ev = state.ev
+        sol = self._regular_qp(ev, state.B, trial.c_eq - ev.J_eq @ p, trial.c_in - ev.J_in @ p)
+        return sol.x if sol.solved else None
+
+    def _line_search(self, state: _SQPState, step: _Step,
+                     penalty: float) -> tuple[_Evaluation, float] | None:
+        """Armijo backtracking on ``f + penalty * v``; returns the new point and ``alpha``."""
+        ev, opts = state.ev, self.options
+        p = step.p
+        merit0 = ev.f + penalty * ev.violation
+        slope = float(ev.grad @ p) - penalty * (ev.violation - step.linear_violation)
+        slope = min(slope, 0.0)
+        # Allowance for round-off in the merit and, for regular steps, for the QP's own
+        # constraint residual (m(p) is exactly 0 in exact arithmetic). Without the latter,
+        # steps of size ~sqrt(qp_tol) near the solution fail the test and SQP stalls.
+        noise = 10.0 * np.finfo(float).eps * max(1.0, abs(merit0))
+        if not step.elastic:
+            noise += penalty * step.linear_violation
+        alpha = 1.0
+        for attempt in range(opts.max_line_search):
+            trial = self._trial(state, ev.x + alpha * p)
+            if trial is not None:
+                merit = trial.f + penalty * trial.violation
+                if merit <= merit0 + opts.armijo * alpha * slope + noise:
+                    return trial, alpha
+                if (attempt == 0 and opts.second_order_correction and not step.elastic
+                        and trial.violation > ev.violation):
+                    corrected = self._second_order_correction(state, trial, p)
+                    if corrected is not None:
+                        soc_trial = self._trial(state, ev.x + corrected)
+                        if soc_trial is not None and (soc_trial.f + penalty * soc_trial.violation
+                                                      <= merit0 + opts.armijo * slope + noise):
+                            return soc_trial, 1.0
+                # Safeguarded minimiser of the quadratic through merit0, slope and merit.
+                curvature = merit - merit0 - slope * alpha
+                shrink = -slope * alpha / (2.0 * curvature) if curvature > 0.0 else 0.5
+                alpha *= min(0.5, max(0.1, shrink))
+            else:
+                alpha *= 0.5
+        return None
+
+    # ---- Hessian ---------------------------------------------------------------------
+
+    def _gauss_newton(self, ev: _Evaluation) -> np.ndarray:
+        if ev.J_r is None:
+            raise ValueError("hessian='gauss_newton' needs problem.residual")
+        gn = ev.J_r.T @ ev.J_r
+        shift = self.options.gauss_newton_regularization * max(1.0, float(np.max(np.diag(gn))))
+        return gn + shift * np.eye(self.problem.n)
+
+    def _updated_hessian(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
+        if self.options.hessian == "gauss_newton":
+            state.B = self._gauss_newton(new)
+            return
+        if self.options.hessian == "gauss_newton_bfgs":
+            self._structured_update(state, new, mult)
+            return
+        old = state.ev
+        s = new.x - old.x
+        # Box multipliers are constant terms of the Lagrangian gradient and cancel.
+        y = (new.grad - old.grad + (new.J_eq - old.J_eq).T @ mult.eq
+             + (new.J_in - old.J_in).T @ mult.ineq)
+        sy = float(s @ y)
+        if not state.bfgs_scaled and sy > 0.0:
+            # Give the initial identity the curvature s'y / s's seen along the first step
+            # (Shanno-Phua's larger y'y / s'y took 3x more iterations on a planning problem).
+            state.B = (sy / float(s @ s)) * np.eye(self.problem.n)
+            state.bfgs_scaled = True
+        state.B = _damped_bfgs_update(state.B, s, y)
+
+    def _structured_update(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
+        """Gauss-Newton for the cost plus a quasi-Newton model of the constraints' curvature.
+
+        ``B = J_r' J_r + S``: Gauss-Newton gives the cost's curvature, and ``S`` learns the
+        rest — mostly ``sum lambda_i grad^2 c_i``, what plain Gauss-Newton misses and what
+        makes its steps along curved (path) constraints short — from the Lagrangian's
+        secant pair by a damped BFGS update started at ``J_r(x+)' J_r(x+) + S``.
+        """
+        old = state.ev
+        s = new.x - old.x
+        if float(s @ s) == 0.0:
+            return
+        gn_new = self._gauss_newton(new)
+        y = (new.grad - old.grad + (new.J_eq - old.J_eq).T @ mult.eq
+             + (new.J_in - old.J_in).T @ mult.ineq)
+        if state.S is None:
+            state.S = np.zeros_like(gn_new)
+        start = gn_new + state.S
+        try:
+            np.linalg.cholesky(start)
+        except np.linalg.LinAlgError:
+            state.S = np.zeros_like(gn_new)
+            start = gn_new
+        updated = _damped_bfgs_update(start, s, y)
+        state.S = updated - gn_new
+        state.B = updated
+
+    # ---- main loop -------------------------------------------------------------------
+
+    def run(self, x0: np.ndarray) -> SQPResult:
+        start = time.perf_counter()
+        pb, opts = self.problem, self.options
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (pb.n,):
+            raise ValueError(f"x0 must have shape ({pb.n},), got {x0.shape}")
+        ev = _evaluate(pb, np.clip(x0, pb.lb, pb.ub))
+        if not ev.finite:
+            raise ValueError("objective, gradient or constraints are not finite at x0")
+        B = (self._gauss_newton(ev) if opts.hessian in ("gauss_newton", "gauss_newton_bfgs")
+             else np.eye(pb.n))
+        state = _SQPState(ev=ev, B=B, penalty=opts.initial_penalty)
+        if opts.verbose:
+            print(IterationInfo.header())
+
+        mult = Multipliers(np.zeros(pb.n_eq), np.zeros(pb.n_in), np.zeros(pb.n))
+        kkt = np.inf
+        for k in range(opts.max_iter + 1):
+            ev = state.ev
+            step = self._step(state)
+            if step is None:
+                return self._result(state, k, mult, kkt, "error",
+                                    "QP subproblem could not be solved", start)
+            mult = step.multipliers
+            kkt = _kkt_residual(pb, ev, mult)
+            penalty = self._updated_penalty(ev, step, state.B)
+            p_norm = float(np.max(np.abs(step.p)))
+
+            status, message = None, ""
+            if ev.max_violation <= opts.feas_tol and kkt <= opts.kkt_tol:
+                status, message = "optimal", "KKT conditions satisfied"
+            elif step.infeasible:
+                status, message = "infeasible", (
+                    "constraints cannot be satisfied: x is a stationary point of the "
+                    "constraint violation")
+            elif p_norm <= opts.step_tol * (1.0 + float(np.max(np.abs(ev.x)))):
+                if ev.max_violation <= opts.feas_tol:
+                    status, message = "optimal", "step below tolerance at a feasible point"
+                else:
+                    status, message = "error", "step below tolerance at an infeasible point"
+            elif k == opts.max_iter:
+                status, message = "iteration_limit", f"reached max_iter={opts.max_iter}"
+            if status is not None:
+                self._record(state, k, 0.0, kkt, penalty, 0.0, step)
+                return self._result(state, k, mult, kkt, status, message, start)
+
+            searched = self._line_search(state, step, penalty)
+            if searched is None:
+                self._record(state, k, 0.0, kkt, penalty, 0.0, step)
+                return self._result(state, k, mult, kkt, "error",
+                                    f"line search failed (kkt residual {kkt:.1e})", start)
+            new, alpha = searched
+            self._record(state, k, float(np.max(np.abs(new.x - ev.x))), kkt, penalty, alpha,
+                         step)
+            self._update_radius(alpha, p_norm)
+            self._updated_hessian(state, new, mult)
+            state.ev, state.penalty = new, penalty
+        raise AssertionError("unreachable: the loop returns at k == max_iter")
+
+    def _update_radius(self, alpha: float, p_norm: float) -> None:
+        """Grow the trust radius after full steps that reach it, shrink it to the step taken."""
+        if not np.isfinite(self.radius):
+            return
+        if alpha >= 1.0:
+            if p_norm >= 0.5 * self.radius:
+                self.radius = min(2.0 * self.radius, 100.0 * self.options.trust_radius)
+        else:
+            self.radius = max(self.options.min_trust_radius,
+                              max(alpha, 0.25) * min(self.radius, p_norm))
+
+    def _record(self, state: _SQPState, k: int, step_norm: float, kkt: float, penalty: float,
+                alpha: float, step: _Step) -> None:
+        ev = state.ev
+        info = IterationInfo(iteration=k, f=ev.f, max_violation=ev.max_violation,
+                             step_norm=step_norm, kkt=kkt, merit=ev.f + penalty * ev.violation,
+                             alpha=alpha, penalty=penalty, elastic=step.elastic,
+                             qp_iterations=step.qp_iterations)
+        state.history.append(info)
+        if self.options.verbose:
+            print(info.format())
+        if self.options.callback is not None:
+            self.options.callback(info)
+
+    def _result(self, state: _SQPState, k: int, mult: Multipliers, kkt: float, status: Status,
+                message: str, start: float) -> SQPResult:
+        ev = state.ev
+        return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=k, multipliers=mult,
+                         kkt_residual=float(kkt), max_violation=ev.max_violation,
+                         wall_time=time.perf_counter() - start, history=tuple(state.history),
+                         message=message, n_evaluations=state.n_evaluations)
+
+
+def solve_sqp(problem: NLPProblem, x0: np.ndarray,
+              options: SQPOptions | None = None) -> SQPResult:
+    """Solves ``problem`` with the SQP method described in the module docstring.
+
+    Args:
+        problem: The nonlinear program.
+        x0: Starting point, shape ``(n,)``; clipped into the bounds.
+        options: Solver settings; defaults to ``SQPOptions()``.
+
+    Returns:
+        The result; check ``status`` (never raises for numerical failures).
+
+    Raises:
+        ValueError: On inconsistent array sizes, returned either by the problem callbacks
+            or passed in ``x0``, or when ``x0`` gives non-finite values.
+    """
+    return _SQPSolver(problem, options or SQPOptions()).run(x0)
+
+
+# --------------------------------------------------------------------------------------
+# SciPy SLSQP baseline
+# --------------------------------------------------------------------------------------
+
+
+def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
+                options: SQPOptions | None = None) -> SQPResult:
+    """Solves ``problem`` with ``scipy.optimize.minimize(method="SLSQP")`` for comparison.
+
+    Uses ``options.max_iter`` and ``ftol = 1e-4 * options.kkt_tol``; the Hessian, penalty and
+    QP settings do not apply. Two-sided inequalities are split into their finite sides.
+    Box multipliers, which SciPy does not return, are recovered from the stationarity
+    residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
+
+    Args:
+        problem: The nonlinear program.
+        x0: Starting point, shape ``(n,)``.
+        options: Solver settings; defaults to ``SQPOptions()``.
+
+    Returns:
+        The result with SciPy's multipliers converted to this module's sign convention.
+    """
+    start = time.perf_counter()
+    opts = options or SQPOptions()
+    pb = problem
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (pb.n,):
+        raise ValueError(f"x0 must have shape ({pb.n},), got {x0.shape}")
+
+    cache: dict[str, _Evaluation] = {}
+    n_evaluations = 0
+
+    def at(x: np.ndarray) -> _Evaluation:
+        # SLSQP asks for f, grad and every constraint separately; evaluate once per x.
+        nonlocal n_evaluations
+        if "last" not in cache or not np.array_equal(cache["last"].x, x):
+            cache["last"] = _evaluate(pb, np.array(x, dtype=float))
+            n_evaluations += 1
+        return cache["last"]
+
+    lower_rows = np.flatnonzero(np.isfinite(pb.l_in))
+    upper_rows = np.flatnonzero(np.isfinite(pb.u_in))
+    constraints = []
+    if pb.n_eq:
+        constraints.append({"type": "eq", "fun": lambda x: at(x).c_eq,
+                            "jac": lambda x: at(x).J_eq})
+    if lower_rows.size:
+        constraints.append({"type": "ineq", "fun": lambda x: at(x).c_in[lower_rows]
+                            - pb.l_in[lower_rows], "jac": lambda x: at(x).J_in[lower_rows]})
+    if upper_rows.size:
+        constraints.append({"type": "ineq", "fun": lambda x: pb.u_in[upper_rows]
+                            - at(x).c_in[upper_rows], "jac": lambda x: -at(x).J_in[upper_rows]})
+    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+              for lo, hi in zip(pb.lb, pb.ub, strict=True)]
+    raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
+                   bounds=bounds, constraints=constraints,
+                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.kkt_tol})
+
+    ev = at(raw.x)
+    # SciPy: grad f = sum lambda_i grad g_i with g_i >= 0, i.e. the opposite sign of ours.
+    lam = np.asarray(getattr(raw, "multipliers", np.zeros(0)), dtype=float)
+    y = np.zeros(pb.n_eq)
+    z_in = np.zeros(pb.n_in)
+    if lam.size == pb.n_eq + lower_rows.size + upper_rows.size:
+        y = -lam[:pb.n_eq]
+        z_in[lower_rows] -= lam[pb.n_eq:pb.n_eq + lower_rows.size]
+        z_in[upper_rows] += lam[pb.n_eq + lower_rows.size:]
+    remainder = -(ev.grad + ev.J_eq.T @ y + ev.J_in.T @ z_in)
+    tol = 1e-8 * (1.0 + np.abs(ev.x))
+    at_upper = np.abs(ev.x - pb.ub) <= tol
+    at_lower = np.abs(ev.x - pb.lb) <= tol
+    z_box = np.where(at_upper & (remainder > 0), remainder, 0.0)
+    z_box = np.where(at_lower & (remainder < 0), remainder, z_box)
+    mult = Multipliers(y, z_in, z_box)
+
+    statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
+    status = statuses.get(int(raw.status), "error")
+    if status == "optimal" and ev.max_violation > opts.feas_tol:
+        status = "error"
+    return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
+                     multipliers=mult, kkt_residual=_kkt_residual(pb, ev, mult),
+                     max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
+                     history=(), message=str(raw.message), n_evaluations=n_evaluations)

@@ -1,0 +1,268 @@
+"""Parameter sweeps: --set parsing, case expansion, validation, process pool and Dask runs.
+
+The sweeps use a tiny version of the paper's 3R pull (9 samples, 7 control points,
+SLSQP, path tolerance 1 cm) so that each plan takes about a second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from fictload.exceptions import TaskError
+from fictload.sweep import (
+    SweepParameter,
+    add_sweep_parser,
+    case_folder,
+    cmd_sweep,
+    expand_cases,
+    parse_path,
+    parse_set,
+    parse_values,
+    plot_sweep,
+    run_case,
+    run_sweep,
+    set_path,
+    validate_cases,
+)
+
+TASKS = Path(__file__).resolve().parents[1] / "fictload" / "tasks"
+FORCES = "loads[0].force[0]=-1,-1000,-10000"
+
+
+def tiny_task() -> dict[str, Any]:
+    """The bundled 3R pull, shrunk to ~1 s per plan, with fictitious joints at j2."""
+    src = TASKS / "planar3r_pull_1N.yaml"
+    data = yaml.safe_load(src.read_text())
+    data["model"] = str((src.parent / data["model"]).resolve())
+    data["samples"] = 9
+    data["spline"] = {"degree": 3, "control_points": 7}
+    data["solver"] = {"name": "slsqp", "max_iter": 60}
+    data["path"]["tolerance"] = 0.01
+    data["fictitious"] = [{"at": "j2"}]
+    return data
+
+
+@pytest.fixture(scope="module")
+def task_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("task") / "task.yaml"
+    path.write_text(yaml.safe_dump(tiny_task()))
+    return path
+
+
+def sweep_args(argv: list[str]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="fictload")
+    add_sweep_parser(parser.add_subparsers(dest="command"))
+    return parser.parse_args(["sweep", *argv])
+
+
+def read_summary(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+@pytest.fixture(scope="module")
+def pool_sweep(task_file: Path, tmp_path_factory: pytest.TempPathFactory
+               ) -> tuple[int, Path]:
+    """-1, -1000, -10000 N on a process pool of 2 through cmd_sweep."""
+    out = tmp_path_factory.mktemp("pool") / "out"
+    code = cmd_sweep(sweep_args([str(task_file), "--set", FORCES, "-o", str(out),
+                                 "--workers", "2", "--no-plots", "--quiet"]))
+    return code, out
+
+
+# ------------------------------------------------------------------ parsing
+
+
+def test_parse_values_lists_ranges_and_types() -> None:
+    assert parse_values("-1,-1000, -5000") == (-1, -1000, -5000)
+    assert parse_values("0.5,1e3,abc,true,null") == (0.5, 1000.0, "abc", True, None)
+    assert parse_values("1:2:3") == (1.0, 1.5, 2.0)
+    assert parse_values("9:21:4") == (9, 13, 17, 21)
+    assert all(isinstance(v, int) for v in parse_values("9:21:4"))
+    assert parse_values("0:1:2,5") == (0.0, 1.0, 5)
+    assert parse_values("[-1,0,0],[-2,0,0]") == ([-1, 0, 0], [-2, 0, 0])
+    assert parse_values("{j1: 100}") == ({"j1": 100},)
+    with pytest.raises(TaskError, match="empty value"):
+        parse_values("1,,2")
+    with pytest.raises(TaskError, match="count must be an integer"):
+        parse_values("0:1:2.5")
+
+
+def test_parse_path_nested_and_bad() -> None:
+    assert parse_path("loads[0].force[0]") == ("loads", 0, "force", 0)
+    assert parse_path("torque_limits.j1") == ("torque_limits", "j1")
+    assert parse_path("duration") == ("duration",)
+    for bad in ("", "loads[x]", "a..b", ".a", "a[0", "loads[-1]"):
+        with pytest.raises(TaskError, match="bad path"):
+            parse_path(bad)
+    with pytest.raises(TaskError, match="expected PATH=VALUES"):
+        parse_set("duration")
+    param = parse_set("loads[0].force[0]=1:3:3")
+    assert param == SweepParameter("loads[0].force[0]", ("loads", 0, "force", 0),
+                                   (1.0, 2.0, 3.0))
+    assert param.numeric and not parse_set("cost=energy,metabolic").numeric
+
+
+def test_set_path_copies_creates_and_rejects() -> None:
+    data = tiny_task()
+    out = set_path(data, parse_set("loads[0].force[0]=-5"), -5)
+    assert out["loads"][0]["force"] == [-5, 0, 0]
+    assert data["loads"][0]["force"] == [-1, 0, 0]  # the original is untouched
+    assert set_path(data, parse_set("solver.max_iter=5"), 5)["solver"]["max_iter"] == 5
+    assert set_path({"duration": 1}, parse_set("a.b=1"), 1)["a"] == {"b": 1}
+    cases = {"loads[3].force[0]=1": "has 1 items, no index 3",
+             "duration.x=1": "duration is 2.0, not a mapping",
+             "torque_limits.j1=10": "torque_limits is 'model', not a mapping",
+             "loads.force=1": "loads is .*, not a mapping",
+             "cost[0]=1": "cost is 'energy', not a list",
+             "lock[0]=j1": "lock is missing, cannot index it"}
+    for text, message in cases.items():
+        with pytest.raises(TaskError, match=message):
+            set_path(data, parse_set(text), 1)
+
+
+def test_expand_product_and_zip() -> None:
+    data = tiny_task()
+    cases = expand_cases(data, ["duration=1,2", "loads[0].force[0]=-1,-2,-3"])
+    assert len(cases) == 6
+    assert [v for v, _ in cases][:4] == [
+        {"duration": 1, "loads[0].force[0]": -1}, {"duration": 1, "loads[0].force[0]": -2},
+        {"duration": 1, "loads[0].force[0]": -3}, {"duration": 2, "loads[0].force[0]": -1}]
+    _, mapping = cases[5]
+    assert mapping["duration"] == 2 and mapping["loads"][0]["force"] == [-3, 0, 0]
+    zipped = expand_cases(data, ["duration=1,2", "samples=9,11"], combine="zip")
+    assert [v for v, _ in zipped] == [{"duration": 1, "samples": 9},
+                                      {"duration": 2, "samples": 11}]
+    with pytest.raises(TaskError, match="same number of values"):
+        expand_cases(data, ["duration=1,2", "samples=9"], combine="zip")
+    with pytest.raises(TaskError, match="given twice"):
+        expand_cases(data, ["duration=1", "duration=2"])
+    with pytest.raises(TaskError, match="at least one"):
+        expand_cases(data, [])
+    assert case_folder(7, 10) == "case_007" and case_folder(7, 12345) == "case_00007"
+
+
+# ------------------------------------------------------------------ validation
+
+
+@pytest.mark.parametrize(("sets", "message"), [
+    (["duration=2,-1"], r"case 1 \(duration=-1\): .*field 'duration': expected a positive"),
+    (["loads[0].force[0]=-1,big"], r"case 1 .*field 'loads\[0\]\.force'"),
+    (["durration=1"], r"case 0 .*field 'durration': unknown key \(did you mean 'duration'"),
+    (["torque_limits=model,{j9: 10}"], r"case 1 .*torque_limits.*j9"),
+    (["loads[0].link=j3_link,j3_lnk"], r"case 1 .*loads\[0\]\.link.*j3_lnk"),
+    (["loads[2].force[0]=1"], r"--set loads\[2\]\.force\[0\]: loads has 1 items"),
+])
+def test_bad_input_names_case_and_field(task_file: Path, tmp_path: Path, sets: list[str],
+                                        message: str) -> None:
+    out = tmp_path / "out"
+    argv = [str(task_file), "-o", str(out), "--quiet"]
+    for s in sets:
+        argv += ["--set", s]
+    with pytest.raises(TaskError, match=message) as info:
+        cmd_sweep(sweep_args(argv))
+    assert "\n" not in str(info.value)
+    assert not out.exists()  # validated before anything is written or run
+
+
+def test_relative_model_path_stays_relative_to_task(tmp_path: Path) -> None:
+    task = TASKS / "planar3r_pull_1N.yaml"  # model: ../models/planar3r.yaml
+    cases = expand_cases(yaml.safe_load(task.read_text()), ["duration=1"])
+    validate_cases(cases, task.parent, str(task))
+    with pytest.raises(TaskError, match=r"case 0 .*file not found"):
+        validate_cases(cases, tmp_path, str(task))
+
+
+def test_run_case_reports_exceptions(tmp_path: Path) -> None:
+    data = tiny_task()
+    data["model"] = str(tmp_path / "missing.yaml")
+    row = run_case(4, data, str(tmp_path), str(tmp_path / "case_004"), {"plots": False})
+    assert row["case"] == 4 and row["status"] == "error"
+    assert "file not found" in row["error"]
+    assert (tmp_path / "case_004" / "error.txt").exists()
+
+
+# ------------------------------------------------------------------ running
+
+
+def test_pool_sweep_writes_summary_cases_and_folders(pool_sweep: tuple[int, Path]) -> None:
+    code, out = pool_sweep
+    assert code == 1  # -10000 N is infeasible
+    rows = read_summary(out / "summary.csv")
+    assert [r["case"] for r in rows] == ["0", "1", "2"]
+    assert [r["loads[0].force[0]"] for r in rows] == ["-1", "-1000", "-10000"]
+    assert [r["status"] for r in rows] == ["optimal", "optimal", "infeasible"]
+    assert set(rows[0]) >= {"cost", "iterations", "wall_time_s", "peak_tau:j1",
+                            "peak_tau:j2", "peak_tau:j3", "peak_force:j2", "margin", "error"}
+    for row in rows[:2]:
+        assert float(row["cost"]) > 0 and row["error"] == ""
+        assert float(row["margin"]) > 0
+        assert float(row["peak_force:j2"]) > abs(float(row["loads[0].force[0]"]))
+    assert float(rows[1]["peak_tau:j1"]) > float(rows[0]["peak_tau:j1"])
+    bad = rows[2]
+    assert bad["cost"] == "" and bad["peak_tau:j1"] == "" and float(bad["margin"]) < 0
+    assert "no posture on the path holds the loads" in bad["error"]
+    cases = json.loads((out / "cases.json").read_text())
+    assert cases["parameters"] == ["loads[0].force[0]"]
+    assert [c["values"]["loads[0].force[0]"] for c in cases["cases"]] == [-1, -1000, -10000]
+    assert [c["folder"] for c in cases["cases"]] == ["case_000", "case_001", "case_002"]
+    for c in cases["cases"]:
+        summary = json.loads((out / c["folder"] / "summary.json").read_text())
+        assert summary["status"] == rows[c["case"]]["status"]
+    assert (out / "case_000" / "trajectory.csv").exists()
+    assert not (out / "sweep.png").exists()
+
+
+def test_serial_all_optimal_with_plots(task_file: Path, tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    result = run_sweep(task_file, ["loads[0].force[0]=-1"], tmp_path / "out", workers=1,
+                       progress=False)
+    assert result.exit_code == 0 and not result.failed
+    assert result.plot is not None and result.plot.stat().st_size > 0
+    assert (tmp_path / "out" / "case_000" / "torques.png").exists()
+    assert result.rows[0]["values"] == {"loads[0].force[0]": -1}
+
+
+def test_dask_cluster_gives_the_same_results(task_file: Path, tmp_path: Path,
+                                             pool_sweep: tuple[int, Path]) -> None:
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        result = run_sweep(task_file, [FORCES], tmp_path / "out",
+                           scheduler=cluster.scheduler_address, plots=False, progress=False)
+    assert result.exit_code == 1
+    assert [r["case"] for r in result.failed] == [2]
+    pool = read_summary(pool_sweep[1] / "summary.csv")
+    dask = read_summary(result.summary_csv)
+    for a, b in zip(pool, dask, strict=True):
+        assert a["status"] == b["status"]
+        for key in ("cost", "peak_tau:j1", "peak_force:j2", "margin"):
+            if a[key]:
+                assert math.isclose(float(a[key]), float(b[key]), rel_tol=1e-9), key
+            else:
+                assert b[key] == ""
+
+
+def test_plot_sweep_handles_groups_and_failures(tmp_path: Path) -> None:
+    params = [parse_set("loads[0].force[0]=-1,-10"), parse_set("cost=energy,metabolic")]
+    rows = []
+    for case, (force, cost) in enumerate([(-1, "energy"), (-10, "energy"),
+                                          (-1, "metabolic"), (-10, "metabolic")]):
+        ok = case != 3
+        rows.append({"case": case, "values": {"loads[0].force[0]": force, "cost": cost},
+                     "status": "optimal" if ok else "infeasible",
+                     "cost": 10.0 * case + 1 if ok else None,
+                     "peak_tau": {"j1": 3.0 * case} if ok else {},
+                     "peak_force": {"j2": 2.0 * case} if ok else {}})
+    path = plot_sweep(rows, params, tmp_path / "sweep.png")
+    assert path.stat().st_size > 0
+    path = plot_sweep(rows, [params[1]], tmp_path / "categorical.png")
+    assert path.stat().st_size > 0
