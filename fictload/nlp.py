@@ -63,7 +63,9 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         objective=None if tr.least_squares else tr.objective,
         residual=residual if tr.least_squares else None,
         constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
-        lb=inf(lb), ub=inf(ub))
+        lb=inf(lb), ub=inf(ub),
+        curvature=(lambda x, y, z: tr.constraint_curvature(x, z)) if tr.least_squares
+        else None)
 
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,

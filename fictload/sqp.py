@@ -68,7 +68,7 @@ ObjectiveFn = Callable[[np.ndarray], tuple[float, np.ndarray]]
 ResidualFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 ConstraintsFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 Status = Literal["optimal", "infeasible", "iteration_limit", "error"]
-HessianKind = Literal["bfgs", "gauss_newton", "gauss_newton_bfgs"]
+HessianKind = Literal["bfgs", "gauss_newton"]
 
 
 def _bound_array(value: np.ndarray | float | None, size: int, default: float,
@@ -103,6 +103,9 @@ class NLPProblem:
         u_in: Upper bounds of ``c_in``, shape ``(n_in,)``.
         lb: Lower variable bounds, shape ``(n,)``.
         ub: Upper variable bounds, shape ``(n,)``.
+        curvature: Optional ``(x, y_eq, z_in) -> (n, n)``: the constraints' part of the
+            Lagrangian Hessian, ``sum y_i grad^2 c_eq_i + sum z_i grad^2 c_in_i`` (or the
+            part of it the caller knows), added to the Gauss-Newton Hessian.
     """
 
     n: int
@@ -115,6 +118,7 @@ class NLPProblem:
     u_in: np.ndarray | None = None
     lb: np.ndarray | None = None
     ub: np.ndarray | None = None
+    curvature: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.n < 1 or self.n_eq < 0 or self.n_in < 0:
@@ -204,12 +208,6 @@ class SQPOptions:
         armijo: Sufficient-decrease constant of the line search.
         max_line_search: Maximum number of trial points per line search.
         second_order_correction: Try one second-order correction when the full step fails.
-        trust_radius: Initial l-infinity bound on the QP step (``inf``: none). With a
-            Gauss-Newton Hessian, which ignores the constraints' curvature, unbounded QP
-            steps are long and the line search then cuts them to a few percent; a radius
-            that doubles after full steps near it and shrinks to the accepted step
-            otherwise keeps the QP model where it is valid (trust-region safeguard).
-        min_trust_radius: Smallest radius.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration.
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
@@ -231,8 +229,6 @@ class SQPOptions:
     armijo: float = 1e-4
     max_line_search: int = 40
     second_order_correction: bool = True
-    trust_radius: float = np.inf
-    min_trust_radius: float = 1e-8
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 50
     qp_tol: float = 1e-8
@@ -240,7 +236,7 @@ class SQPOptions:
     callback: Callable[[IterationInfo], None] | None = None
 
     def __post_init__(self) -> None:
-        if self.hessian not in ("bfgs", "gauss_newton", "gauss_newton_bfgs"):
+        if self.hessian not in ("bfgs", "gauss_newton"):
             raise ValueError(f"hessian must be 'bfgs' or 'gauss_newton', got {self.hessian!r}")
         if (self.max_iter < 0 or self.max_line_search < 1 or self.qp_max_iter < 1
                 or self.qp_max_inner_iter < 1):
@@ -482,6 +478,16 @@ class _Step:
 # --------------------------------------------------------------------------------------
 
 
+def _positive_definite(B: np.ndarray, relative: float) -> np.ndarray:
+    """Nearest symmetric matrix with eigenvalues >= relative * max(1, largest)."""
+    B = 0.5 * (B + B.T)
+    values, vectors = np.linalg.eigh(B)
+    floor = relative * max(1.0, float(values.max()))
+    if values.min() >= floor:
+        return B
+    return (vectors * np.maximum(values, floor)) @ vectors.T
+
+
 def _damped_bfgs_update(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Powell-damped BFGS update; keeps ``B`` positive definite whatever ``s'y`` is."""
     Bs = B @ s
@@ -502,7 +508,8 @@ class _SQPState:
     penalty: float
     elastic: bool = False
     bfgs_scaled: bool = False
-    S: np.ndarray | None = None
+    damping: float = 0.0
+    recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
     n_evaluations: int = 1
     history: list[IterationInfo] = field(default_factory=list)
 
@@ -513,7 +520,6 @@ class _SQPSolver:
     def __init__(self, problem: NLPProblem, options: SQPOptions):
         self.problem = problem
         self.options = options
-        self.radius = options.trust_radius
         self._qps: dict[tuple[int, int, int, bool], _DenseQP] = {}
 
     # ---- QP plumbing -----------------------------------------------------------------
@@ -533,35 +539,9 @@ class _SQPSolver:
                     detect_infeasibility: bool = True) -> _QPSolution:
         """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
         pb = self.problem
-        lower, upper = self._step_box(ev)
-        keep = self._reachable_rows(ev.J_in, c_in, lower, upper)
-        sol = self._qp(pb.n, pb.n_eq, int(keep.sum()), detect_infeasibility).solve(
-            B, ev.grad, ev.J_eq, -c_eq, ev.J_in[keep], pb.l_in[keep] - c_in[keep],
-            pb.u_in[keep] - c_in[keep], lower, upper)
-        z_in = np.zeros(pb.n_in)
-        z_in[keep] = sol.z_in
-        return dataclasses.replace(sol, z_in=z_in)
-
-    def _reachable_rows(self, J: np.ndarray, c: np.ndarray, lower: np.ndarray,
-                        upper: np.ndarray) -> np.ndarray:
-        """Inequality rows that some step in the box [lower, upper] can make active.
-
-        A row whose linearisation stays strictly inside its bounds over the whole box
-        cannot change the QP's solution (its multiplier is 0), so it is left out: with a
-        trust radius this removes most torque-limit rows of a lightly loaded motion and
-        shrinks the dense QP accordingly.
-        """
-        pb = self.problem
-        if not np.isfinite(self.radius) or pb.n_in == 0:
-            return np.ones(pb.n_in, dtype=bool)
-        reach_hi = c + np.maximum(J * upper, J * lower).sum(axis=1)
-        reach_lo = c + np.minimum(J * upper, J * lower).sum(axis=1)
-        return (reach_hi >= pb.u_in) | (reach_lo <= pb.l_in)
-
-    def _step_box(self, ev: _Evaluation) -> tuple[np.ndarray, np.ndarray]:
-        """Bounds on the step: the variable bounds, within the trust radius."""
-        pb, radius = self.problem, self.radius
-        return np.maximum(pb.lb - ev.x, -radius), np.minimum(pb.ub - ev.x, radius)
+        return self._qp(pb.n, pb.n_eq, pb.n_in, detect_infeasibility).solve(
+            B, ev.grad, ev.J_eq, -c_eq, ev.J_in, pb.l_in - c_in, pb.u_in - c_in,
+            pb.lb - ev.x, pb.ub - ev.x)
 
     def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
                     weight: float) -> _QPSolution:
@@ -592,9 +572,8 @@ class _SQPSolver:
         # Rows [J, -1]: c + Jp - t <= upper; rows [J, +1]: c + Jp + t >= lower.
         upper = np.concatenate([-ev.c_eq, pb.u_in - ev.c_in])
         lower = np.concatenate([-ev.c_eq, pb.l_in - ev.c_in])
-        lower_p, upper_p = self._step_box(ev)
-        lb_w = np.append(lower_p, 0.0)
-        ub_w = np.append(upper_p, _BIG)
+        lb_w = np.append(pb.lb - ev.x, 0.0)
+        ub_w = np.append(pb.ub - ev.x, _BIG)
         # Feasible by construction: never let ProxSuite claim otherwise.
         sol = self._qp(n + 1, 0, 2 * (me + mi), detect_infeasibility=False).solve(
             H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
@@ -700,7 +679,14 @@ class _SQPSolver:
         decrease = ev.violation - step.linear_violation
         model = float(ev.grad @ p + 0.5 * p @ B @ p)
         penalty = step.penalty
-        if decrease > 1e-14 * max(1.0, ev.violation) and model > 0.0:
+        # The exact-penalty threshold of the l-infinity merit is the l1 norm of the
+        # multipliers (its dual norm); beyond it the merit only gets harder to decrease.
+        dual = float(np.abs(step.multipliers.eq).sum() + np.abs(step.multipliers.ineq).sum())
+        penalty = min(max(penalty, 1.1 * dual), self.options.max_penalty)
+        # The model-based rule only while clearly infeasible: at v ~ 1e-9 it divides by
+        # round-off and was seen to push mu to 1e5, which stalls the line search.
+        if (ev.max_violation > self.options.feas_tol
+                and decrease > 1e-14 * max(1.0, ev.violation) and model > 0.0):
             required = model / (0.9 * decrease)
             if required > penalty:
                 penalty = min(1.1 * required, self.options.max_penalty)
@@ -735,12 +721,17 @@ class _SQPSolver:
         noise = 10.0 * np.finfo(float).eps * max(1.0, abs(merit0))
         if not step.elastic:
             noise += penalty * step.linear_violation
+        # Non-monotone acceptance (Grippo, Lampariello & Lucidi): compare with the worst of
+        # the last few merits, so that a step along curved constraints that raises the
+        # violation a little (the Maratos effect) is not cut to a few per mille.
+        reference = max([merit0, *(f + penalty * v for f, v in state.recent[-4:])])
         alpha = 1.0
         for attempt in range(opts.max_line_search):
             trial = self._trial(state, ev.x + alpha * p)
             if trial is not None:
                 merit = trial.f + penalty * trial.violation
-                if merit <= merit0 + opts.armijo * alpha * slope + noise:
+                if merit <= reference + opts.armijo * alpha * slope + noise:
+                    state.recent.append((ev.f, ev.violation))
                     return trial, alpha
                 if (attempt == 0 and opts.second_order_correction and not step.elastic
                         and trial.violation > ev.violation):
@@ -748,7 +739,8 @@ class _SQPSolver:
                     if corrected is not None:
                         soc_trial = self._trial(state, ev.x + corrected)
                         if soc_trial is not None and (soc_trial.f + penalty * soc_trial.violation
-                                                      <= merit0 + opts.armijo * slope + noise):
+                                                      <= reference + opts.armijo * slope + noise):
+                            state.recent.append((ev.f, ev.violation))
                             return soc_trial, 1.0
                 # Safeguarded minimiser of the quadratic through merit0, slope and merit.
                 curvature = merit - merit0 - slope * alpha
@@ -769,10 +761,15 @@ class _SQPSolver:
 
     def _updated_hessian(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
         if self.options.hessian == "gauss_newton":
-            state.B = self._gauss_newton(new)
-            return
-        if self.options.hessian == "gauss_newton_bfgs":
-            self._structured_update(state, new, mult)
+            B = self._gauss_newton(new)
+            if self.problem.curvature is not None:
+                B = B + self.problem.curvature(new.x, mult.eq, mult.ineq)
+            # Levenberg-Marquardt damping: Gauss-Newton is nearly flat along redundant
+            # directions, where the QP then slides far along linearised (curved)
+            # constraints; the damping grows while the line search has to cut steps.
+            scale = max(1.0, float(np.max(np.abs(np.diag(B)))))
+            state.B = _positive_definite(B + state.damping * scale * np.eye(len(B)),
+                                         self.options.gauss_newton_regularization)
             return
         old = state.ev
         s = new.x - old.x
@@ -787,33 +784,6 @@ class _SQPSolver:
             state.bfgs_scaled = True
         state.B = _damped_bfgs_update(state.B, s, y)
 
-    def _structured_update(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
-        """Gauss-Newton for the cost plus a quasi-Newton model of the constraints' curvature.
-
-        ``B = J_r' J_r + S``: Gauss-Newton gives the cost's curvature, and ``S`` learns the
-        rest — mostly ``sum lambda_i grad^2 c_i``, what plain Gauss-Newton misses and what
-        makes its steps along curved (path) constraints short — from the Lagrangian's
-        secant pair by a damped BFGS update started at ``J_r(x+)' J_r(x+) + S``.
-        """
-        old = state.ev
-        s = new.x - old.x
-        if float(s @ s) == 0.0:
-            return
-        gn_new = self._gauss_newton(new)
-        y = (new.grad - old.grad + (new.J_eq - old.J_eq).T @ mult.eq
-             + (new.J_in - old.J_in).T @ mult.ineq)
-        if state.S is None:
-            state.S = np.zeros_like(gn_new)
-        start = gn_new + state.S
-        try:
-            np.linalg.cholesky(start)
-        except np.linalg.LinAlgError:
-            state.S = np.zeros_like(gn_new)
-            start = gn_new
-        updated = _damped_bfgs_update(start, s, y)
-        state.S = updated - gn_new
-        state.B = updated
-
     # ---- main loop -------------------------------------------------------------------
 
     def run(self, x0: np.ndarray) -> SQPResult:
@@ -825,8 +795,7 @@ class _SQPSolver:
         ev = _evaluate(pb, np.clip(x0, pb.lb, pb.ub))
         if not ev.finite:
             raise ValueError("objective, gradient or constraints are not finite at x0")
-        B = (self._gauss_newton(ev) if opts.hessian in ("gauss_newton", "gauss_newton_bfgs")
-             else np.eye(pb.n))
+        B = self._gauss_newton(ev) if opts.hessian == "gauss_newton" else np.eye(pb.n)
         state = _SQPState(ev=ev, B=B, penalty=opts.initial_penalty)
         if opts.verbose:
             print(IterationInfo.header())
@@ -870,21 +839,12 @@ class _SQPSolver:
             new, alpha = searched
             self._record(state, k, float(np.max(np.abs(new.x - ev.x))), kkt, penalty, alpha,
                          step)
-            self._update_radius(alpha, p_norm)
+            if self.options.hessian == "gauss_newton":
+                state.damping = (min(max(10.0 * state.damping, 1e-6), 1.0) if alpha < 0.5
+                                 else 0.3 * state.damping if state.damping > 1e-9 else 0.0)
             self._updated_hessian(state, new, mult)
             state.ev, state.penalty = new, penalty
         raise AssertionError("unreachable: the loop returns at k == max_iter")
-
-    def _update_radius(self, alpha: float, p_norm: float) -> None:
-        """Grow the trust radius after full steps that reach it, shrink it to the step taken."""
-        if not np.isfinite(self.radius):
-            return
-        if alpha >= 1.0:
-            if p_norm >= 0.5 * self.radius:
-                self.radius = min(2.0 * self.radius, 100.0 * self.options.trust_radius)
-        else:
-            self.radius = max(self.options.min_trust_radius,
-                              max(alpha, 0.25) * min(self.radius, p_norm))
 
     def _record(self, state: _SQPState, k: int, step_norm: float, kkt: float, penalty: float,
                 alpha: float, step: _Step) -> None:

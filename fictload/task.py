@@ -28,7 +28,7 @@ TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
 SOLVERS = ("sqp", "slsqp")
-HESSIANS = ("gauss_newton", "gauss_newton_bfgs", "bfgs")
+HESSIANS = ("gauss_newton", "bfgs")
 
 
 @dataclass(frozen=True, eq=False)

@@ -106,6 +106,7 @@ class Transcription:
         self.effort = np.asarray(effort, dtype=float)
         self.dynamics = InverseDynamics(model, task.loads, robot.joint_terms)
         self._data = model.createData()
+        self._ancestors = ancestry(model)
         self.ee_frame = robot.frame_id(task.end_effector) if task.end_effector else None
         self.ee_point = np.asarray(task.point, dtype=float)
         self.curve_rows = [robot.velocity_index(j) for j in task.torque_curves]
@@ -418,6 +419,42 @@ class Transcription:
         first /= np.linalg.norm(first)
         return self._moving_directions(np.array([first, np.cross(d, first)]), "axis")
 
+    def constraint_curvature(self, x: np.ndarray, z_in: np.ndarray) -> np.ndarray:
+        """``sum_i z_i grad^2 c_i`` over the path rows, (n, n): what Gauss–Newton misses.
+
+        Path rows are ``e_m . (x(q_k) - path_k) / h``; their curvature is the end-effector
+        point's exact Hessian (:func:`point_hessian`) chained through B0. Torque rows'
+        curvature (second derivatives of RNEA) is left out.
+        """
+        out = np.zeros((self.n, self.n))
+        if self.task.path is None or not len(z_in):
+            return out
+        start = sum(1 for name in self.constraint_names() if name[0].startswith("torque"))
+        basis, half = self.path_basis, self.path_half_width
+        N, m = len(self.times), len(basis)
+        weights = z_in[start:start + N * m].reshape(N, m) @ basis / half  # (N, 3)
+        if self.task.path.timing == "free":
+            rows = z_in[start + N * m:start + N * m + N]
+            path = self.task.path
+            axis = path.points[-1] - path.points[0]
+            length = np.linalg.norm(axis)
+            weights = weights + np.outer(rows, axis / length**2)
+        P = self.control_points(x)
+        q = self.B0 @ P
+        model, data, fid = self.robot.model, self._data, self.ee_frame
+        cols = self.free
+        per_sample = np.empty((N, len(cols), len(cols)))
+        for k in range(N):
+            pin.computeJointJacobians(model, data, q[k])
+            pin.updateFramePlacement(model, data, fid)
+            pose = data.oMf[fid]
+            _, hess = point_hessian(data.J, pose.translation + pose.rotation @ self.ee_point,
+                                    self._ancestors)
+            per_sample[k] = np.einsum("i,ijk->jk", weights[k], hess)[np.ix_(cols, cols)]
+        nf = len(cols)
+        out = np.einsum("kc,kd,kij->cidj", self.B0, self.B0, per_sample)
+        return out.reshape(self.nc * nf, self.nc * nf)
+
     def _velocity_jacobian(self, index: int) -> np.ndarray:
         """d q'_index(t_k) / d x, (N, n)."""
         out = np.zeros((len(self.times), self.nc, len(self.free)))
@@ -460,6 +497,39 @@ def maintenance_heat(task: Task, effort: np.ndarray) -> np.ndarray:
         return np.array(spec.maintenance_heat)
     finite = np.isfinite(effort)
     return np.where(finite, spec.scale / np.where(finite, effort, 1.0), 0.0)
+
+
+def ancestry(model: pin.Model) -> np.ndarray:
+    """``A[k, j]``: velocity k belongs to joint j or one of its ancestors, (nv, nv)."""
+    out = np.zeros((model.nv, model.nv), dtype=bool)
+    for joint in range(1, model.njoints):
+        for support in model.supports[joint]:
+            if support > 0:
+                out[model.idx_vs[support], model.idx_vs[joint]] = True
+    return out
+
+
+def point_hessian(twists: np.ndarray, point: np.ndarray, ancestors: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Jacobian (3, nv) and Hessian (3, nv, nv) of a world point moving with the chain.
+
+    Args:
+        twists: WORLD joint Jacobian ``data.J`` (linear rows first), (6, nv); one-DOF
+            joints.
+        point: The point in world coordinates [m], (3,).
+        ancestors: :func:`ancestry` of the model.
+
+    The point's column is ``Jp_j = v_j + w_j x p``. Moving joint k at or before j turns
+    twist j by the bracket ``[t_k, t_j] = (w_k x v_j + v_k x w_j, w_k x w_j)`` and moves
+    p by ``Jp_k``; moving a joint after j only moves p. (Tested against finite
+    differences.)
+    """
+    v, w = twists[:3].T, twists[3:].T  # (nv, 3)
+    jp = v + np.cross(w, point)
+    turn = (np.cross(w[None, :, :], v[:, None, :]) + np.cross(v[None, :, :], w[:, None, :])
+            + np.cross(np.cross(w[None, :, :], w[:, None, :]), point))  # [j, k]
+    hess = ancestors.T[:, :, None] * turn + np.cross(w[:, None, :], jp[None, :, :])
+    return jp.T, hess.transpose(2, 0, 1)
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
