@@ -36,7 +36,8 @@ class Diagnosis:
         feasible: Whether every sample has a non-negative best static margin.
         times: Sample times [s], shape (N,).
         margins: Best static margin per sample, shape (N,).
-        joints: Binding joint per sample, length N.
+        joints: First binding joint per sample, length N.
+        binding: All binding joints per sample (within 1e-4 of the worst ratio).
         worst: Index of the worst sample.
         postures: Best postures per sample (real joints), shape (N, n).
     """
@@ -45,6 +46,7 @@ class Diagnosis:
     times: np.ndarray
     margins: np.ndarray
     joints: list[str]
+    binding: list[tuple[str, ...]]
     worst: int
     postures: np.ndarray
 
@@ -56,10 +58,12 @@ class Diagnosis:
             return (f"statically feasible: smallest best margin {100 * m:.2f} % "
                     f"(joint {self.joints[k]} at t = {self.times[k]:.3g} s)")
         bad = np.flatnonzero(self.margins < 0)
+        others = [j for j in self.binding[k] if j != self.joints[k]]
+        also = f" (as does {', '.join(others)}, balanced against it)" if others else ""
         return (f"infeasible: no posture on the path holds the loads within the torque "
                 f"limits from t = {self.times[bad[0]]:.3g} s to {self.times[bad[-1]]:.3g} s; "
                 f"worst at t = {self.times[k]:.3g} s, where joint {self.joints[k]} needs "
-                f"{-100 * m:.2f} % more than its limit even in the best posture")
+                f"{-100 * m:.2f} % more than its limit even in the best posture{also}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -197,7 +201,7 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     times = np.linspace(0.0, task.duration, task.samples)
     points = task.path.at(times / task.duration)
     seeds = statics.seeds(8)
-    margins, joints, postures = [], [], []
+    margins, joints, binding, postures = [], [], [], []
     previous: Margin | None = None
     for k, target in enumerate(points):
         try:
@@ -209,6 +213,7 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
                             ) from None
         margins.append(found.margin)
         joints.append(found.joint)
+        binding.append(found.binding)
         postures.append(found.q)
         previous = found
         if progress:
@@ -217,7 +222,7 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     margins_arr = np.array(margins)
     worst = int(margins_arr.argmin())
     return Diagnosis(feasible=bool(margins_arr.min() >= -1e-9), times=times,
-                     margins=margins_arr, joints=joints, worst=worst,
+                     margins=margins_arr, joints=joints, binding=binding, worst=worst,
                      postures=np.array(postures))
 
 

@@ -33,7 +33,9 @@ class Margin:
     Attributes:
         margin: ``min_i (1 - |tau_i| / tau_max_i)`` at the best posture (negative:
             infeasible; -0.01 means 1 % over a limit).
-        joint: The joint that binds at that posture.
+        joint: The first (base-most) joint that binds at that posture.
+        binding: Every joint within 1e-4 of the worst ratio there (the best posture
+            usually balances several).
         q: The posture (real joints), shape (n,).
         tau: Its static torques (real joints) [N m], shape (n,).
         position_error: Distance of the end effector from the point [m].
@@ -41,6 +43,7 @@ class Margin:
 
     margin: float
     joint: str
+    binding: tuple[str, ...]
     q: np.ndarray
     tau: np.ndarray
     position_error: float
@@ -191,9 +194,9 @@ class StaticAnalysis:
             tau = self.static_torque(q)[0]
             ratio = np.where(self.limited, np.abs(tau) / self.scale, 0.0)
             error = float(np.linalg.norm(self.position(q)[0] - target))
-            found = Margin(margin=float(1 - ratio.max()),
-                           joint=self.robot.names[self.real[int(ratio.argmax())]],
-                           q=q, tau=tau, position_error=error)
+            names = [self.robot.names[i] for i in self.real[ratio >= ratio.max() - 1e-4]]
+            found = Margin(margin=float(1 - ratio.max()), joint=names[0],
+                           binding=tuple(names), q=q, tau=tau, position_error=error)
             if error < 1e-6 and (best is None or found.margin > best.margin):
                 best = found
         if best is None:

@@ -1,0 +1,89 @@
+"""Planning end to end on the paper's 3R tasks: optimality, invariance, infeasibility."""
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from fictload.bundled import bundled_table
+from fictload.model import model_from_table
+from fictload.outputs import write_outputs
+from fictload.planner import plan
+from fictload.task import load_task
+from fictload.transcription import ancestry, point_hessian
+
+TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
+
+
+def small(name: str, **changes):
+    """A bundled task (41 samples, as in the paper's setting)."""
+    return load_task(TASKS / name).with_changes(**changes)
+
+
+@pytest.fixture(scope="module")
+def pull_1n():
+    return {solver: plan(small("planar3r_pull_1N.yaml"), solver=solver, check_first=False)
+            for solver in ("sqp", "slsqp")}
+
+
+def test_sqp_reaches_slsqp_optimum(pull_1n):
+    sqp, slsqp = pull_1n["sqp"], pull_1n["slsqp"]
+    assert sqp.status == slsqp.status == "optimal"
+    assert sqp.cost == pytest.approx(slsqp.cost, rel=1e-3)
+    for result in (sqp, slsqp):
+        assert all(v["max"] <= 1e-5 for v in result.violations.values()), result.violations
+
+
+def test_planned_motion_is_invariant_to_fictitious_joints(pull_1n):
+    plain = pull_1n["sqp"]
+    fict = plan(small("planar3r_pull_1N_fict.yaml"), solver="sqp", check_first=False)
+    assert fict.status == "optimal"
+    t = np.linspace(0, 2, 31)
+    real = fict.robot.real_indices
+    q0, q1 = plain.motion(t)[0], fict.motion(t)[0][:, real]
+    assert np.abs(q0 - q1).max() < 1e-8
+    tau0, tau1 = plain.torques(t), fict.torques(t)[:, real]
+    assert np.abs(tau0 - tau1).max() < 1e-6 * np.abs(tau0).max()
+    assert np.allclose(fict.motion(t)[0][:, fict.robot.fictitious_indices], 0.0)
+    assert fict.cost == pytest.approx(plain.cost, rel=1e-9)
+
+
+def test_large_pull_as_stated_is_infeasible_with_diagnosis():
+    result = plan(small("planar3r_pull_10kN.yaml", samples=21))
+    assert result.status == "infeasible"
+    assert result.diagnosis is not None and not result.diagnosis.feasible
+    worst = result.diagnosis.worst
+    assert result.diagnosis.joints[worst] == "j1" and "j1" in result.diagnosis.binding[worst]
+    assert -0.012 < result.diagnosis.margins[worst] < -0.008  # about 1 % over joint 1's limit
+    assert "joint j1" in result.message
+
+
+def test_raised_joint1_limit_is_feasible_and_pull_is_carried_by_joint3(tmp_path):
+    result = plan(small("planar3r_pull_10kN_j1_8700_fict.yaml"), solver="sqp")
+    assert result.status == "optimal"
+    t = np.linspace(0.5, 1.5, 11)
+    loads = result.constraint_loads(t)["j3"]
+    # links 2 and 3 align with the pull: the constraint force along link 3 ~ 10 kN
+    assert np.all(np.abs(loads.values[:, 0]) > 9000)
+    files = {p.name for p in write_outputs(result, tmp_path, plots=False)}
+    assert {"summary.json", "trajectory.csv", "constraint_loads.csv", "model.urdf"} <= files
+
+
+def test_point_hessian_matches_finite_differences():
+    robot = model_from_table(bundled_table("planar3r"))
+    model, data = robot.model, robot.model.createData()
+    fid, point = model.getFrameId("j3_link"), np.array([0.1, -0.2, 0.0])
+    ancestors = ancestry(model)
+
+    def jacobian(q):
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacement(model, data, fid)
+        pose = data.oMf[fid]
+        return point_hessian(data.J, pose.translation + pose.rotation @ point, ancestors)
+
+    q = np.array([0.3, -0.7, 1.1])
+    h = 1e-6
+    fd = np.stack([(jacobian(q + h * e)[0] - jacobian(q - h * e)[0]) / (2 * h)
+                   for e in np.eye(3)], axis=2)
+    assert np.abs(jacobian(q)[1] - fd).max() < 1e-8
