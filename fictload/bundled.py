@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from .dh import DHTable, load_table
 from .fictitious import FictitiousRequest
 from .urdf import table_to_urdf_string
@@ -19,6 +21,25 @@ BUNDLED_URDFS: dict[str, tuple[str, tuple[FictitiousRequest, ...]]] = {
     "planar3r_fict_j3.urdf": ("planar3r", PAPER_3R_FICTITIOUS),
 }
 """File name in ``urdf/`` -> (bundled model, fictitious requests)."""
+
+
+def planar_chain(links: int, length: float = 3.0, mass: float = 30.0,
+                 effort: float | None = None) -> DHTable:
+    """An N-link planar arm like the 3R (thin rods, revolute about z, gravity -Y).
+
+    Total length and mass are shared evenly, so the paper's 3R path stays reachable for
+    any N: used to measure how planning time grows with the number of joints.
+    """
+    from .dh import DHJoint
+
+    a, m = length / links, mass / links
+    rod = m * a * a / 12.0
+    joints = tuple(
+        DHJoint(f"j{i + 1}", a=a, mass=m, com=np.array([-a / 2, 0.0, 0.0]),
+                inertia=np.diag([0.0, rod, rod]), effort=effort)
+        for i in range(links))
+    return DHTable(name=f"planar{links}r", convention="standard", joints=joints,
+                   gravity=np.array([0.0, -9.81, 0.0]))
 
 
 def model_path(name: str) -> Path:

@@ -1,4 +1,4 @@
-"""The main job: the paper's 3R manipulator with its fictitious joints, end to end.
+"""The main job: the paper's 3R manipulator, from DH table to optimal motion and loads.
 
 Usage: ./scripts/demo [OUTDIR]   (default: out/demo)
 """
@@ -12,39 +12,51 @@ from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
 from fictload.fictitious import extend
 from fictload.loads import ExternalLoad
 from fictload.model import model_from_table
-from fictload.report import format_dh_table, format_limits, format_mapping
+from fictload.paper import reproduce_3r, summary_table
+from fictload.report import format_dh_table, format_mapping
 from fictload.urdf import write_urdf
 from fictload.verify import Verifier, sine_motion
+
+
+def say(line: str) -> None:
+    print(line, flush=True)
 
 
 def main(outdir: Path) -> int:
     outdir.mkdir(parents=True, exist_ok=True)
     table = bundled_table("planar3r")
-    print("== The paper's 3R planar manipulator (Table 1) ==")
-    print(format_dh_table(table), format_limits(table), sep="\n\n")
-
     extended = extend(table, PAPER_3R_FICTITIOUS)
-    print("\n== Extended with two prismatic fictitious joints between links 2 and 3 "
-          "(the paper's Table 2, reported in link 3's frame) ==")
-    print(format_dh_table(extended), format_mapping(extended), sep="\n\n")
-
-    print("\n== DH -> URDF -> Pinocchio ==")
+    say("== The paper's 3R manipulator (Table 1) and its fictitious joints (Table 2) ==")
+    say(format_dh_table(extended))
+    say(format_mapping(extended))
     for name, tab in (("planar3r.urdf", table), ("planar3r_fict_j3.urdf", extended)):
         path = write_urdf(tab, outdir / name)
         model = pin.buildModelFromUrdf(str(path))
-        print(f"{path}: Pinocchio loads it, nq = {model.nq}, joints "
-              f"{', '.join(model.names[1:])}")
-
-    original = model_from_table(table)
-    fict = model_from_table(table, PAPER_3R_FICTITIOUS)
+        say(f"{path}: Pinocchio loads it, nq = {model.nq}")
+    original, fict = model_from_table(table), model_from_table(table, PAPER_3R_FICTITIOUS)
     pull = [ExternalLoad("j3_link", force=(-10000.0, 0.0, 0.0))]
-    print("\n== Checks on a smooth test motion (2 s) with a 10000 N pull at the tip ==")
+    say("\n== Oracle checks on a smooth test motion with a 10000 N pull ==")
     checks = Verifier(original, fict, pull).run(
         sine_motion(original.lower, original.upper, 2.0), 2.0)
     for check in checks:
-        print(check.line())
-    failed = [c.name for c in checks if not c.passed]
-    print("\nall checks passed" if not failed else f"\nFAILED: {', '.join(failed)}")
+        say(check.line())
+
+    say("\n== Optimal motions of the paper's section 6 (files and figures in "
+        f"{outdir}/<task>/) ==")
+    rep = reproduce_3r(outdir, progress=say)
+    say("\n" + summary_table(rep))
+    for name, (dq, dtau, ratio) in rep.invariance.items():
+        say(f"{name}: with vs without fictitious joints max |dq| = {dq:.2e} rad, "
+            f"max |dtau| = {dtau:.2e} N m, solve-time ratio {ratio:.2f}")
+    lo, hi = rep.link3_force
+    say(f"constraint force along link 3 at joint 3 (10 kN, j1 8700 N m), t in [0.25, 1.75] s: "
+        f"{lo:.0f} .. {hi:.0f} N")
+    say(f"largest pull feasible under the stated limits: {rep.largest_pull:.0f} N")
+    stated = next(c for c in rep.cases if c.name == "pull 10 kN as stated")
+    say(f"10 kN as stated: {stated.result.message}")
+    failed = [c.name for c in checks if not c.passed] + [
+        f"{case.name}: {c.name}" for case in rep.cases for c in case.checks if not c.passed]
+    say("\nall checks passed" if not failed else f"\nFAILED: {'; '.join(failed)}")
     return 1 if failed else 0
 
 

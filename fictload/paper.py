@@ -1,0 +1,180 @@
+"""The paper's examples, reproduced: the 3R pulls of section 6 and what they show.
+
+:func:`reproduce_3r` plans the bundled 3R tasks (1 N and 10000 N, with and without the
+fictitious joints between links 2 and 3), reports the stated 10000 N case as infeasible
+with its diagnosis, solves the nearest feasible variants (joint-1 limit raised to
+8700 N m; the largest pull feasible under the stated limits, found by bisection), and
+checks the central claims: the planned motion does not change with fictitious joints,
+the constraint force carries the pull, and the planned result passes inverse-dynamics
+and forward-dynamics verification.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .loads import ExternalLoad
+from .outputs import write_outputs
+from .planner import PlanResult, analyse, build_model, effort_limits, plan
+from .task import Task, load_task
+from .verify import Check, Verifier
+
+TASKS = Path(__file__).parent / "tasks"
+CASES = (
+    ("pull 1 N", "planar3r_pull_1N.yaml"),
+    ("pull 1 N + fict", "planar3r_pull_1N_fict.yaml"),
+    ("pull 10 kN as stated", "planar3r_pull_10kN.yaml"),
+    ("pull 10 kN as stated + fict", "planar3r_pull_10kN_fict.yaml"),
+    ("pull 10 kN, j1 8700 N m", "planar3r_pull_10kN_j1_8700.yaml"),
+    ("pull 10 kN, j1 8700 N m + fict", "planar3r_pull_10kN_j1_8700_fict.yaml"),
+)
+
+
+@dataclass(frozen=True, eq=False)
+class Case:
+    """One planned case.
+
+    Attributes:
+        name: Short label.
+        result: The planning result.
+        outdir: Where its files went.
+        checks: Verification of the planned motion (fictitious cases only).
+    """
+
+    name: str
+    result: PlanResult
+    outdir: Path
+    checks: tuple[Check, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Reproduction:
+    """Everything :func:`reproduce_3r` found.
+
+    Attributes:
+        cases: The planned cases, in :data:`CASES` order, then the largest feasible pull.
+        invariance: Per pair (plain, fict): max |q difference| [rad], max |tau
+            difference| [N m], time ratio fict / plain.
+        largest_pull: Largest pull [N] feasible under the stated limits (static bisection,
+            confirmed by planning).
+        link3_force: Range of the constraint force along link 3 [N] while it carries the
+            10 kN pull (joint-1 8700 N m case, t in [0.25, 1.75] s).
+    """
+
+    cases: list[Case]
+    invariance: dict[str, tuple[float, float, float]] = field(default_factory=dict)
+    largest_pull: float = float("nan")
+    link3_force: tuple[float, float] = (float("nan"), float("nan"))
+
+
+def _with_pull(task: Task, force: float) -> Task:
+    load = task.loads[0]
+    return task.with_changes(loads=(ExternalLoad(load.frame, point=load.point,
+                                                 force=(-force, 0.0, 0.0),
+                                                 expressed_in=load.expressed_in),))
+
+
+def largest_feasible_pull(task: Task, low: float = 1000.0, high: float = 10000.0,
+                          tolerance: float = 5.0,
+                          progress: Callable[[str], None] | None = None) -> float:
+    """Largest pull [N] along -X whose static best margin stays >= 0 (bisection)."""
+    robot, _ = build_model(task)
+    effort = effort_limits(task, robot)
+
+    def feasible(force: float) -> bool:
+        diagnosis = analyse(_with_pull(task, force), robot, effort)
+        if progress:
+            progress(f"bisection: {force:8.1f} N -> worst margin "
+                     f"{100 * diagnosis.margins.min():+.3f} %")
+        return diagnosis.feasible
+
+    if not feasible(low):
+        return float("nan")
+    while high - low > tolerance:
+        middle = 0.5 * (low + high)
+        low, high = (middle, high) if feasible(middle) else (low, middle)
+    return low
+
+
+def reproduce_3r(outdir: str | Path, solver: str | None = None, plots: bool = True,
+                 progress: Callable[[str], None] | None = None) -> Reproduction:
+    """Plan, verify and compare the paper's 3R cases; files go to ``outdir/<case>``."""
+    outdir = Path(outdir)
+    cases: list[Case] = []
+    for name, file in CASES:
+        task = load_task(TASKS / file)
+        if progress:
+            progress(f"== {name} ({file})")
+        result = plan(task, solver=solver)
+        folder = outdir / file.removesuffix(".yaml")
+        write_outputs(result, folder, plots=plots)
+        checks: tuple[Check, ...] = ()
+        if result.status == "optimal" and result.robot.fictitious:
+            checks = tuple(verify_result(result))
+        cases.append(Case(name, result, folder, checks))
+    by_name = {c.name: c for c in cases}
+    invariance = {}
+    for name in ("pull 1 N", "pull 10 kN, j1 8700 N m"):
+        plain, fict = by_name[name].result, by_name[f"{name} + fict"].result
+        if plain.status == fict.status == "optimal":
+            t = np.linspace(0.0, plain.task.duration, 201)
+            real = fict.robot.real_indices
+            invariance[name] = (
+                float(np.abs(plain.motion(t)[0] - fict.motion(t)[0][:, real]).max()),
+                float(np.abs(plain.torques(t) - fict.torques(t)[:, real]).max()),
+                fict.wall_time / max(plain.wall_time, 1e-12))
+    base = load_task(TASKS / "planar3r_pull_10kN.yaml").with_changes(samples=21)
+    if progress:
+        progress("== largest pull feasible under the stated limits")
+    largest = largest_feasible_pull(base, progress=progress)
+    if np.isfinite(largest):
+        task = _with_pull(load_task(TASKS / "planar3r_pull_10kN_fict.yaml"), largest)
+        result = plan(task, solver=solver)
+        while result.status != "optimal" and largest > 1000.0:
+            largest = float(np.floor(0.995 * largest))  # dynamic effects cost a little more
+            result = plan(_with_pull(task, largest), solver=solver)
+        folder = outdir / "planar3r_pull_largest_feasible"
+        write_outputs(result, folder, plots=plots)
+        cases.append(Case(f"pull {largest:.0f} N (largest feasible) + fict", result, folder,
+                          tuple(verify_result(result)) if result.status == "optimal" else ()))
+    link3 = by_name["pull 10 kN, j1 8700 N m + fict"].result
+    force = (float("nan"), float("nan"))
+    if link3.status == "optimal":
+        fx = link3.constraint_loads(np.linspace(0.25, 1.75, 61))["j3"].values[:, 0]
+        force = (float(fx.min()), float(fx.max()))
+    return Reproduction(cases=cases, invariance=invariance, largest_pull=largest,
+                        link3_force=force)
+
+
+def verify_result(result: PlanResult) -> list[Check]:
+    """Inverse-dynamics, oracle, forward-replay, balance and DAE checks of a planned result."""
+    task = result.task
+    extended, original = build_model(task)
+    real = extended.real_indices
+    P = result.control_points[:, real]
+
+    def motion(t: np.ndarray):
+        B0, B1, B2 = result.basis.matrices(np.asarray(t, dtype=float))
+        return B0 @ P, B1 @ P, B2 @ P
+
+    return Verifier(original, extended, task.loads).run(motion, task.duration, task.samples)
+
+
+def summary_table(reproduction: Reproduction) -> str:
+    """Markdown table: status, cost, iterations, time per case."""
+    lines = ["| case | status | cost | iterations | solve time [s] | checks |",
+             "|---|---|---|---|---|---|"]
+    for case in reproduction.cases:
+        r = case.result
+        cost = "-" if not np.isfinite(r.cost) else f"{r.cost:.6g}"
+        checks = ("-" if not case.checks else
+                  "all pass" if all(c.passed for c in case.checks) else
+                  "FAIL: " + ", ".join(c.name for c in case.checks if not c.passed))
+        lines.append(f"| {case.name} | {r.status} | {cost} | {r.iterations} | "
+                     f"{r.wall_time:.2f} | {checks} |")
+    return "\n".join(lines)
+
