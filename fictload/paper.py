@@ -178,3 +178,20 @@ def summary_table(reproduction: Reproduction) -> str:
                      f"{r.wall_time:.2f} | {checks} |")
     return "\n".join(lines)
 
+
+
+def table4(result: PlanResult, joint: str, t: float = 0.0) -> str:
+    """The paper's Table 4 for our model: constraint loads at ``joint`` at time ``t``,
+    split into due to the applied force, gravity and inertia (reporting frame J)."""
+    loads = result.constraint_loads(np.array([t]))[joint]
+    lines = [f"constraint loads at {joint} ({loads.frame} frame), t = {t:g} s",
+             "| component | total | due to applied force | due to gravity | due to inertia |",
+             "|---|---|---|---|---|"]
+    index = {"fx": 0, "fy": 1, "fz": 2, "mx": 3, "my": 4, "mz": 5}
+    for k, comp in enumerate(loads.components):
+        i = index[comp]
+        unit = "N" if comp.startswith("f") else "N m"
+        parts = [loads.by_source[s][0, i] for s in ("external", "gravity", "inertial")]
+        lines.append(f"| {comp} [{unit}] | {loads.values[0, k]:.2f} | " +
+                     " | ".join(f"{p:.2f}" for p in parts) + " |")
+    return "\n".join(lines)

@@ -141,3 +141,37 @@ def plot_feasibility(result: PlanResult, path: Path) -> Path:
            title="Static torque-limit margin along the path (< 0: infeasible)")
     ax.grid(alpha=0.3)
     return _save(fig, Path(path))
+
+
+def plot_constraint_component(result: PlanResult, joint: str, component: str,
+                              path: Path) -> Path:
+    """One constraint-load component over time (like the paper's Fig. 16)."""
+    t = np.linspace(0.0, result.task.duration, 201)
+    loads = result.constraint_loads(t)[joint]
+    k = loads.components.index(component)
+    unit = "N" if component.startswith("f") else "N m"
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(t, loads.values[:, k])
+    ax.set(xlabel="time [s]", ylabel=f"{joint} {component} [{unit}]",
+           title=f"Constraint load {component} at {joint} ({loads.frame} frame)")
+    ax.grid(alpha=0.3)
+    return _save(fig, Path(path))
+
+
+def plot_stick_figure(result: PlanResult, path: Path, snapshots: int = 6) -> Path:
+    """3-D posture sequence: the chain's joint origins at a few instants."""
+    t = np.linspace(0.0, result.task.duration, snapshots)
+    points = chain_points(result, result.motion(t)[0])
+    fig = plt.figure(figsize=(6, 6))
+    ax = fig.add_subplot(projection="3d")
+    for n in range(snapshots):
+        shade = 0.2 + 0.8 * n / max(snapshots - 1, 1)
+        p = points[n]
+        ax.plot(p[:, 0], p[:, 2], p[:, 1], "-o", ms=2, color=(0.1, 0.3, shade),
+                label=f"t = {t[n]:.2f} s")
+    if result.task.path is not None:
+        line = result.task.path.at(np.linspace(0, 1, 50))
+        ax.plot(line[:, 0], line[:, 2], line[:, 1], "k--", lw=1, label="path")
+    ax.set(xlabel="x [m]", ylabel="z [m]", zlabel="y (up) [m]", title="Posture sequence")
+    ax.legend(fontsize=7)
+    return _save(fig, Path(path))

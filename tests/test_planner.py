@@ -87,3 +87,12 @@ def test_point_hessian_matches_finite_differences():
     fd = np.stack([(jacobian(q + h * e)[0] - jacobian(q - h * e)[0]) / (2 * h)
                    for e in np.eye(3)], axis=2)
     assert np.abs(jacobian(q)[1] - fd).max() < 1e-8
+
+
+def test_constraint_load_limit_lowers_the_peak_at_an_energy_cost(pull_1n):
+    result = plan(load_task(TASKS / "planar3r_pull_1N_fict_limit.yaml"))
+    assert result.status == "optimal"
+    t = np.linspace(0, 2, 201)
+    peak = np.linalg.norm(result.constraint_loads(t)["j3"].values, axis=1).max()
+    assert peak <= 100.0 * (1 + 1e-3)
+    assert result.cost > pull_1n["slsqp"].cost * 1.01
