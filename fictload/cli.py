@@ -6,9 +6,7 @@ Exit codes: 0 on success, 2 on bad input (one line on stderr, no output file wri
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,6 +15,7 @@ from . import __version__
 from .dh import DHTable, dump_table, load_table
 from .exceptions import FictloadError
 from .fictitious import FictitiousRequest, extend, parse_request
+from .files import write_text_atomic
 from .report import format_dh_table, format_limits, format_mapping
 from .urdf import table_to_urdf_string
 
@@ -30,14 +29,7 @@ def write_atomic(path: Path, text: str) -> None:
     path = Path(path)
     if not path.parent.exists():
         raise UsageError(f"{path}: folder {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, text)
 
 
 def _requests(values: Sequence[str] | None) -> list[FictitiousRequest]:

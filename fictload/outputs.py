@@ -15,27 +15,15 @@ from __future__ import annotations
 
 import csv
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from .files import write_text_atomic
 from .planner import PlanResult, effort_limits
 from .transcription import maintenance_heat, smooth_abs
 
 DENSE_POINTS = 201
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def report_times(result: PlanResult, dense: int = DENSE_POINTS) -> tuple[np.ndarray, list[str]]:
@@ -96,10 +84,10 @@ def write_outputs(result: PlanResult, outdir: str | Path, plots: bool = True) ->
     outdir.mkdir(parents=True, exist_ok=True)
     written = []
     path = outdir / "summary.json"
-    _atomic_write(path, json.dumps(summary(result), indent=2) + "\n")
+    write_text_atomic(path, json.dumps(summary(result), indent=2) + "\n")
     written.append(path)
     path = outdir / "model.urdf"
-    _atomic_write(path, result.robot.urdf)
+    write_text_atomic(path, result.robot.urdf)
     written.append(path)
     if result.status == "infeasible" and result.iterations == 0:
         if plots and result.diagnosis is not None:
@@ -117,7 +105,7 @@ def write_outputs(result: PlanResult, outdir: str | Path, plots: bool = True) ->
     rows = [[f"{t:.6f}", g, *(f"{v:.10g}" for v in np.concatenate([a, b, c, d])), f"{r:.10g}"]
             for t, g, a, b, c, d, r in zip(times, grid, q, qd, qdd, tau, rate, strict=True)]
     path = outdir / "trajectory.csv"
-    _atomic_write(path, _csv(header, rows))
+    write_text_atomic(path, _csv(header, rows))
     written.append(path)
     loads = result.constraint_loads(times) if result.robot.fictitious else {}
     if loads:
@@ -131,7 +119,7 @@ def write_outputs(result: PlanResult, outdir: str | Path, plots: bool = True) ->
         rows = [[f"{t:.6f}", g, *(f"{v:.10g}" for v in row)]
                 for t, g, row in zip(times, grid, data, strict=True)]
         path = outdir / "constraint_loads.csv"
-        _atomic_write(path, _csv(header, rows))
+        write_text_atomic(path, _csv(header, rows))
         written.append(path)
     if plots:
         from .plots import plot_result

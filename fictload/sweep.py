@@ -47,7 +47,6 @@ import math
 import os
 import re
 import sys
-import tempfile
 import threading
 import time
 import traceback
@@ -57,6 +56,7 @@ from pathlib import Path
 from typing import Any
 
 from .exceptions import FictloadError, TableError, TaskError
+from .files import write_text_atomic
 
 SUMMARY_HELP = (
     "summary.csv columns: case, one column per swept parameter, status, cost, iterations, "
@@ -364,7 +364,7 @@ def run_case(index: int, mapping: Mapping[str, Any], base: str, outdir: str,
         row.update(status="error", message=f"{type(exc).__name__}: {exc}")
         row["error"] = row["message"]
         folder.mkdir(parents=True, exist_ok=True)
-        _write_text(folder / "error.txt", traceback.format_exc())
+        write_text_atomic(folder / "error.txt", traceback.format_exc())
     row["elapsed_s"] = time.perf_counter() - started
     return row
 
@@ -418,17 +418,6 @@ class SweepResult:
     def exit_code(self) -> int:
         """0 if every case is optimal, else 1."""
         return 1 if self.failed else 0
-
-
-def _write_text(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            handle.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base: Path,
@@ -565,7 +554,7 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
     root = outdir.resolve()
     folders = [case_folder(i, len(cases)) for i in range(len(cases))]
     cases_json = outdir / "cases.json"
-    _write_text(cases_json, json.dumps({
+    write_text_atomic(cases_json, json.dumps({
         "task": str(task_path.resolve()), "combine": combine,
         "parameters": [p.path for p in params],
         "cases": [{"case": i, "folder": folders[i], "values": values}
@@ -598,7 +587,7 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         row.update(values=values, folder=folders[i])
         ordered.append(row)
     summary_csv = outdir / "summary.csv"
-    _write_text(summary_csv, summary_table(ordered, params))
+    write_text_atomic(summary_csv, summary_table(ordered, params))
     files = [cases_json, summary_csv]
     plot = None
     if plots:

@@ -68,6 +68,7 @@ from .dh import COMPONENTS
 from .dynamics import JointTerms
 from .exceptions import ConversionError, ExtensionError, ModelError
 from .fictitious import ConstraintRow, FictitiousRequest, _check_words, parse_request
+from .files import write_text_atomic
 from .model import ConstraintSite, RobotModel, _joint_arrays
 from .urdf import UNLIMITED
 
@@ -581,7 +582,7 @@ def add_fictitious_file(in_path: str | os.PathLike, requests: Iterable[RequestLi
     text = model_with_fictitious(in_path, requests, lock, keep=keep, reference=reference).urdf
     if out_path is not None:
         try:
-            Path(out_path).write_text(text)
+            write_text_atomic(out_path, text)
         except OSError as exc:
             raise ConversionError(f"{out_path}: cannot write ({exc.strerror})") from None
     return text

@@ -7,7 +7,6 @@ torque, hand-computed force balances for Pinocchio's ``data.f``.
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fictload.bundled import example_robots_dir
 from fictload.dynamics import InverseDynamics, JointTerms
 from fictload.loads import ExternalLoad, resolve_loads
 
@@ -29,13 +29,10 @@ FD_TOLERANCE = 1e-6  # relative, per sample, Frobenius norm
 
 
 def _robots_directory() -> Path:
-    """example-robot-data 6.x ships URDFs only, under cmeel.prefix/share."""
-    candidates = [Path(pin.__file__).parents[4]] + [Path(p) / "cmeel.prefix" for p in sys.path]
-    for prefix in candidates:
-        robots = prefix / "share" / "example-robot-data" / "robots"
-        if robots.is_dir():
-            return robots
-    pytest.skip("example-robot-data URDFs not found")
+    try:
+        return example_robots_dir()
+    except FileNotFoundError:
+        pytest.skip("example-robot-data URDFs not found")
 
 
 ROBOT_URDFS = {

@@ -9,7 +9,6 @@ turned into Pinocchio ``fext`` by hand, and the constraint wrench is Pinocchio's
 from __future__ import annotations
 
 import io
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
+from fictload.bundled import example_robots_dir
 from fictload.constraints import COMPONENT_INDEX, ConstraintLoadSolver
 from fictload.exceptions import ConversionError, ExtensionError, ModelError
 from fictload.fictitious import FictitiousRequest
@@ -42,13 +42,10 @@ TORSO_RIGHT_ARM = (
 
 
 def _robots_directory() -> Path:
-    """example-robot-data 6.x ships URDFs only, under cmeel.prefix/share."""
-    candidates = [Path(pin.__file__).parents[4]] + [Path(p) / "cmeel.prefix" for p in sys.path]
-    for prefix in candidates:
-        robots = prefix / "share" / "example-robot-data" / "robots"
-        if robots.is_dir():
-            return robots
-    pytest.skip("example-robot-data URDFs not found")
+    try:
+        return example_robots_dir()
+    except FileNotFoundError:
+        pytest.skip("example-robot-data URDFs not found")
 
 
 ROBOTS = _robots_directory()
