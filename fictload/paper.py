@@ -12,7 +12,7 @@ and forward-dynamics verification.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -195,3 +195,44 @@ def table4(result: PlanResult, joint: str, t: float = 0.0) -> str:
         lines.append(f"| {comp} [{unit}] | {loads.values[0, k]:.2f} | " +
                      " | ".join(f"{p:.2f}" for p in parts) + " |")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True, eq=False)
+class HumanReproduction:
+    """The lever pull of the paper's human example (section 6, Tables 3–4, Fig. 16).
+
+    Attributes:
+        cases: Planned cases (metabolic and energy cost).
+        tables: Table-4-like report at t = 0 per case.
+    """
+
+    cases: list[Case]
+    tables: dict[str, str]
+
+
+def reproduce_human(outdir: str | Path, solver: str | None = None, max_iter: int = 1000,
+                    plots: bool = True,
+                    progress: Callable[[str], None] | None = None) -> HumanReproduction:
+    """Plan the lever pull with metabolic and with energy cost; write files, figures and the
+    Table-4-like elbow report (constraint loads at t = 0 split by source)."""
+    from .plots import plot_constraint_component, plot_stick_figure
+
+    outdir = Path(outdir)
+    cases, tables = [], {}
+    for name, file in (("lever pull, metabolic", "human_lever_pull.yaml"),
+                       ("lever pull, energy", "human_lever_pull_energy.yaml")):
+        task = load_task(TASKS / file)
+        task = task.with_changes(solver=replace(task.solver, max_iter=max_iter))
+        if progress:
+            progress(f"== {name} ({file})")
+        result = plan(task, solver=solver)
+        folder = outdir / file.removesuffix(".yaml")
+        write_outputs(result, folder, plots=plots)
+        if plots and result.iterations:
+            plot_stick_figure(result, folder / "posture.png")
+            plot_constraint_component(result, "elbow_flex", "fy",
+                                      folder / "elbow_force_along_forearm.png")
+        if result.iterations:
+            tables[name] = table4(result, "elbow_flex", 0.0)
+        cases.append(Case(name, result, folder))
+    return HumanReproduction(cases=cases, tables=tables)

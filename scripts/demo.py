@@ -1,6 +1,8 @@
 """The main job: the paper's 3R manipulator, from DH table to optimal motion and loads.
 
-Usage: ./scripts/demo [OUTDIR]   (default: out/demo)
+Usage: ./scripts/demo [OUTDIR] [--human]   (default: out/demo)
+
+``--human`` also plans the lever pull of the paper's human example (several minutes).
 """
 
 import sys
@@ -12,7 +14,7 @@ from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
 from fictload.fictitious import extend
 from fictload.loads import ExternalLoad
 from fictload.model import model_from_table
-from fictload.paper import reproduce_3r, summary_table
+from fictload.paper import reproduce_3r, reproduce_human, summary_table
 from fictload.report import format_dh_table, format_mapping
 from fictload.urdf import write_urdf
 from fictload.verify import Verifier, sine_motion
@@ -22,7 +24,7 @@ def say(line: str) -> None:
     print(line, flush=True)
 
 
-def main(outdir: Path) -> int:
+def main(outdir: Path, human: bool = False) -> int:
     outdir.mkdir(parents=True, exist_ok=True)
     table = bundled_table("planar3r")
     extended = extend(table, PAPER_3R_FICTITIOUS)
@@ -54,6 +56,15 @@ def main(outdir: Path) -> int:
     say(f"largest pull feasible under the stated limits: {rep.largest_pull:.0f} N")
     stated = next(c for c in rep.cases if c.name == "pull 10 kN as stated")
     say(f"10 kN as stated: {stated.result.message}")
+    if human:
+        say("\n== The lever pull of the paper's human example (Tables 3-4, Fig. 16) ==")
+        people = reproduce_human(outdir, progress=say)
+        for case in people.cases:
+            r = case.result
+            say(f"{case.name}: {r.status}, cost {r.cost:.6g}, {r.iterations} iterations, "
+                f"{r.wall_time:.1f} s; files in {case.outdir}")
+        for table in people.tables.values():
+            say(table)
     failed = [c.name for c in checks if not c.passed] + [
         f"{case.name}: {c.name}" for case in rep.cases for c in case.checks if not c.passed]
     say("\nall checks passed" if not failed else f"\nFAILED: {'; '.join(failed)}")
@@ -61,4 +72,5 @@ def main(outdir: Path) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path("out/demo")))
+    args = [a for a in sys.argv[1:] if a != "--human"]
+    sys.exit(main(Path(args[0]) if args else Path("out/demo"), "--human" in sys.argv[1:]))
