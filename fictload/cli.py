@@ -17,7 +17,6 @@ from .exceptions import FictloadError
 from .fictitious import FictitiousRequest, extend, parse_request
 from .files import write_text_atomic
 from .report import format_dh_table, format_limits, format_mapping
-from .urdf import table_to_urdf_string
 
 
 class UsageError(FictloadError):
@@ -73,12 +72,10 @@ def cmd_dh2urdf(args: argparse.Namespace) -> int:
     requests = _requests(args.fictitious)
     if requests:
         table = extend(table, requests)
-    text = table_to_urdf_string(table)
-    # Parse once with Pinocchio before writing: a file that does not load is never left.
+    # Built into a Pinocchio model before writing: a file that does not load is never left.
     from .model import model_from_table
 
-    model_from_table(table)
-    write_atomic(Path(args.output), text)
+    write_atomic(Path(args.output), model_from_table(table).urdf)
     print(f"wrote {args.output} ({table.dof} joints, {len(table.fictitious_joints)} fictitious)")
     return 0
 

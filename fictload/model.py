@@ -240,8 +240,7 @@ def load_model(path: str | Path, requests: Iterable[FictitiousRequest] = (),
     """Model from a DH table file (``.yaml``, ``.yml``, ``.json``) or a ``.urdf`` file."""
     path = Path(path)
     if path.suffix.lower() == ".urdf":
-        requests = list(requests)
-        if requests:
-            raise ModelError("fictitious joints on URDF input need `add-fictitious`")
-        return model_from_urdf(path)
+        from .urdf_fictitious import model_with_fictitious
+
+        return model_with_fictitious(path, list(requests))
     return model_from_table(load_table(path, strict=strict), requests)
