@@ -133,11 +133,12 @@ def build_model(task: Task) -> tuple[RobotModel, RobotModel]:
     if suffix == ".urdf":
         from .urdf_fictitious import model_with_fictitious, model_with_sites
 
-        extended = model_with_fictitious(task.model, task.fictitious, lock=task.lock)
-        original = model_with_sites(task.model, task.fictitious, lock=task.lock)
+        keep = task.keep or None
+        extended = model_with_fictitious(task.model, task.fictitious, lock=task.lock, keep=keep)
+        original = model_with_sites(task.model, task.fictitious, lock=task.lock, keep=keep)
         return extended, original
-    if task.lock:
-        raise TaskError(f"{task.source}: field 'lock': only URDF models can be reduced")
+    if task.lock or task.keep:
+        raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
     table = load_table(task.model)
     return model_from_table(table, task.fictitious), model_from_table(table)
 

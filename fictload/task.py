@@ -166,7 +166,8 @@ class Task:
         constraint_load_limits: Per joint ``{"force": N, "moment": N m}`` magnitude bounds.
         constraint_load_weight: Per joint weight w [1/N^2 * N^2 s...] of ∫|F_J|^2 dt in
             the cost.
-        lock: URDF joints to lock (reduce the model).
+        lock: URDF joints to lock at 0 (reduce the model).
+        keep: Alternatively, the only URDF joints to keep (all others locked at 0).
         solver: Solver options.
         source: The task file.
     """
@@ -192,6 +193,7 @@ class Task:
     constraint_load_limits: dict[str, dict[str, float]] = field(default_factory=dict)
     constraint_load_weight: dict[str, float] = field(default_factory=dict)
     lock: tuple[str, ...] = ()
+    keep: tuple[str, ...] = ()
     solver: SolverOptions = field(default_factory=SolverOptions)
     source: Path | None = None
 
@@ -203,7 +205,7 @@ class Task:
 _TASK_KEYS = {"model", "fictitious", "duration", "samples", "quadrature", "spline",
               "rest_to_rest", "cost", "end_effector", "path", "orientation", "loads",
               "torque_limits", "initial_guess", "solver", "constraint_load_limits",
-              "constraint_load_weight", "lock", "description"}
+              "constraint_load_weight", "lock", "keep", "description"}
 
 
 class _TaskReader:
@@ -246,6 +248,18 @@ class _TaskReader:
             raise self.fail(fld, f"expected one of {', '.join(options)}, got {value!r}"
                             f"{_did_you_mean(str(value), options)}")
         return value
+
+    def _model_path(self, text: str) -> Path:
+        """A path relative to the task file, or ``example-robot-data:<relative path>``."""
+        prefix = "example-robot-data:"
+        if text.startswith(prefix):
+            from .bundled import example_robots_dir
+
+            try:
+                return example_robots_dir() / text[len(prefix):]
+            except FileNotFoundError as exc:
+                raise self.fail("model", str(exc)) from None
+        return (self.base / text).resolve()
 
     def path(self, data: Any) -> Path3D:
         d = self.keys(data, {"type", "from", "to", "points", "timing", "tolerance"}, "path")
@@ -331,7 +345,7 @@ class _TaskReader:
                 raise self.fail(key, "required")
         if not isinstance(d["model"], str):
             raise self.fail("model", "expected a file path")
-        model = (self.base / d["model"]).resolve()
+        model = self._model_path(d["model"])
         if not model.exists():
             raise self.fail("model", f"file not found: {model}")
         fict = d.get("fictitious") or []
@@ -404,9 +418,12 @@ class _TaskReader:
                      for j, w in self.keys(d.get("constraint_load_weight", {}),
                                            set(d.get("constraint_load_weight", {}) or {}),
                                            "constraint_load_weight").items()}
-        lock = d.get("lock", [])
-        if not isinstance(lock, list) or not all(isinstance(x, str) for x in lock):
-            raise self.fail("lock", "expected a list of joint names")
+        lock, keep = d.get("lock", []), d.get("keep", [])
+        for fld, names in (("lock", lock), ("keep", keep)):
+            if not isinstance(names, list) or not all(isinstance(x, str) for x in names):
+                raise self.fail(fld, "expected a list of joint names")
+        if lock and keep:
+            raise self.fail("keep", "give either lock or keep, not both")
         return Task(
             model=model, duration=self.number(d["duration"], "duration", True),
             samples=samples, fictitious=tuple(requests), quadrature=quad, degree=degree,
@@ -415,7 +432,7 @@ class _TaskReader:
             end_effector=ee_link, point=point, path=path, orientation=orientation,
             loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
             initial_guess=guess, constraint_load_limits=cl_limits,
-            constraint_load_weight=cl_weight, lock=tuple(lock), solver=options,
+            constraint_load_weight=cl_weight, lock=tuple(lock), keep=tuple(keep), solver=options,
             source=Path(self.source))
 
 
