@@ -443,14 +443,15 @@ class Transcription:
         q = self.B0 @ P
         model, data, fid = self.robot.model, self._data, self.ee_frame
         cols = self.free
-        per_sample = np.empty((N, len(cols), len(cols)))
+        twists, points = np.empty((N, 6, self.nv)), np.empty((N, 3))
         for k in range(N):
             pin.computeJointJacobians(model, data, q[k])
             pin.updateFramePlacement(model, data, fid)
             pose = data.oMf[fid]
-            _, hess = point_hessian(data.J, pose.translation + pose.rotation @ self.ee_point,
-                                    self._ancestors)
-            per_sample[k] = np.einsum("i,ijk->jk", weights[k], hess)[np.ix_(cols, cols)]
+            twists[k] = data.J
+            points[k] = pose.translation + pose.rotation @ self.ee_point
+        _, hess = point_hessian(twists, points, self._ancestors)  # (N, 3, nv, nv)
+        per_sample = np.einsum("ki,kijl->kjl", weights, hess)[:, cols][:, :, cols]
         nf = len(cols)
         out = np.einsum("kc,kd,kij->cidj", self.B0, self.B0, per_sample)
         return out.reshape(self.nc * nf, self.nc * nf)
@@ -509,14 +510,22 @@ def ancestry(model: pin.Model) -> np.ndarray:
     return out
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis, broadcasting (np.cross is ~10x slower here)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def point_hessian(twists: np.ndarray, point: np.ndarray, ancestors: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """Jacobian (3, nv) and Hessian (3, nv, nv) of a world point moving with the chain.
+    """Jacobian (..., 3, nv) and Hessian (..., 3, nv, nv) of a world point moving with the
+    chain, for one sample or a batch.
 
     Args:
-        twists: WORLD joint Jacobian ``data.J`` (linear rows first), (6, nv); one-DOF
-            joints.
-        point: The point in world coordinates [m], (3,).
+        twists: WORLD joint Jacobians ``data.J`` (linear rows first), (..., 6, nv);
+            one-DOF joints.
+        point: The point in world coordinates [m], (..., 3).
         ancestors: :func:`ancestry` of the model.
 
     The point's column is ``Jp_j = v_j + w_j x p``. Moving joint k at or before j turns
@@ -524,12 +533,15 @@ def point_hessian(twists: np.ndarray, point: np.ndarray, ancestors: np.ndarray
     p by ``Jp_k``; moving a joint after j only moves p. (Tested against finite
     differences.)
     """
-    v, w = twists[:3].T, twists[3:].T  # (nv, 3)
-    jp = v + np.cross(w, point)
-    turn = (np.cross(w[None, :, :], v[:, None, :]) + np.cross(v[None, :, :], w[:, None, :])
-            + np.cross(np.cross(w[None, :, :], w[:, None, :]), point))  # [j, k]
-    hess = ancestors.T[:, :, None] * turn + np.cross(w[:, None, :], jp[None, :, :])
-    return jp.T, hess.transpose(2, 0, 1)
+    v = np.swapaxes(twists[..., :3, :], -1, -2)  # (..., nv, 3)
+    w = np.swapaxes(twists[..., 3:, :], -1, -2)
+    p = point[..., None, :]
+    jp = v + _cross(w, p)
+    wk, wj = w[..., None, :, :], w[..., :, None, :]  # axis -3: j, axis -2: k
+    turn = (_cross(wk, v[..., :, None, :]) + _cross(v[..., None, :, :], wj)
+            + _cross(_cross(wk, wj), p[..., None, :]))
+    hess = ancestors.T[..., None] * turn + _cross(wj, jp[..., None, :, :])
+    return np.swapaxes(jp, -1, -2), np.moveaxis(hess, -1, -3)
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
