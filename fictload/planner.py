@@ -324,10 +324,11 @@ def plan(task: Task, progress: Callable[[str], None] | None = None,
                               control_points=P, diagnosis=diagnosis)
     x0 = initial_guess(task, robot, effort, transcription)
     setup = time.perf_counter() - started
+    # The solvers see the cost scaled to 1 at the initial guess, so that their tolerances
+    # are relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    transcription._cache = None
     outcome = solve_transcription(transcription, x0, name, task.solver, progress)
     P = transcription.control_points(outcome.x)
     transcription.cost_scale = 1.0
