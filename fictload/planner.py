@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
 from .bspline import BSplineBasis
 from .constraints import ConstraintLoadSolver, JointLoads
@@ -128,7 +129,16 @@ class PlanResult:
 
 
 def build_model(task: Task) -> tuple[RobotModel, RobotModel]:
-    """(model with the task's fictitious joints, model without) for a task."""
+    """(model with the task's fictitious joints, model without) for a task, with the
+    task's gravity if it sets one."""
+    models = _build_models(task)
+    if task.gravity is not None:
+        for robot in models:
+            robot.model.gravity = pin.Motion(np.array(task.gravity, dtype=float), np.zeros(3))
+    return models
+
+
+def _build_models(task: Task) -> tuple[RobotModel, RobotModel]:
     suffix = task.model.suffix.lower()
     if suffix == ".urdf":
         from .urdf_fictitious import model_with_fictitious, model_with_sites

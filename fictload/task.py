@@ -166,6 +166,8 @@ class Task:
         constraint_load_limits: Per joint ``{"force": N, "moment": N m}`` magnitude bounds.
         constraint_load_weight: Per joint weight w [1/N^2 * N^2 s...] of ∫|F_J|^2 dt in
             the cost.
+        gravity: Gravity in the world frame [m/s^2], overriding the model's (a DH table's
+            ``gravity``, or Pinocchio's (0, 0, -9.81) for a URDF, which has none), or None.
         lock: URDF joints to lock at 0 (reduce the model).
         keep: Alternatively, the only URDF joints to keep (all others locked at 0).
         solver: Solver options.
@@ -192,6 +194,7 @@ class Task:
     initial_guess: str | dict[str, tuple[float, ...]] = "auto"
     constraint_load_limits: dict[str, dict[str, float]] = field(default_factory=dict)
     constraint_load_weight: dict[str, float] = field(default_factory=dict)
+    gravity: tuple[float, float, float] | None = None
     lock: tuple[str, ...] = ()
     keep: tuple[str, ...] = ()
     solver: SolverOptions = field(default_factory=SolverOptions)
@@ -205,7 +208,7 @@ class Task:
 _TASK_KEYS = {"model", "fictitious", "duration", "samples", "quadrature", "spline",
               "rest_to_rest", "cost", "end_effector", "path", "orientation", "loads",
               "torque_limits", "initial_guess", "solver", "constraint_load_limits",
-              "constraint_load_weight", "lock", "keep", "description"}
+              "constraint_load_weight", "lock", "keep", "gravity", "description"}
 
 
 class _TaskReader:
@@ -433,6 +436,8 @@ class _TaskReader:
             loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
             initial_guess=guess, constraint_load_limits=cl_limits,
             constraint_load_weight=cl_weight, lock=tuple(lock), keep=tuple(keep), solver=options,
+            gravity=(self.vector(d["gravity"], "gravity") if d.get("gravity") is not None
+                     else None),
             source=Path(self.source))
 
 
