@@ -123,6 +123,9 @@ class Transcription:
             self.path_basis, self.path_half_width = self._path_basis()
         if task.orientation is not None:
             self.orientation_basis = self._orientation_basis()
+        # Torque rows come first in the inequality vector; the path rows follow them.
+        self._path_rows_start = sum(1 for kind, _, _ in self.constraint_names()
+                                    if kind.startswith("torque"))
 
     # ---------------------------------------------------------------- variables
 
@@ -429,7 +432,7 @@ class Transcription:
         out = np.zeros((self.n, self.n))
         if self.task.path is None or not len(z_in):
             return out
-        start = sum(1 for name in self.constraint_names() if name[0].startswith("torque"))
+        start = self._path_rows_start
         basis, half = self.path_basis, self.path_half_width
         N, m = len(self.times), len(basis)
         weights = z_in[start:start + N * m].reshape(N, m) @ basis / half  # (N, 3)
