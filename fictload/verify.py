@@ -91,6 +91,9 @@ class Verifier:
         self.loads = tuple(loads)
         self.dyn0 = InverseDynamics(original.model, self.loads, original.joint_terms)
         self.dyn1 = InverseDynamics(extended.model, self.loads, extended.joint_terms)
+        # Built once: each copies the model and holds four dynamics instances.
+        self.loads1 = ConstraintLoadSolver(extended, self.loads)
+        self.loads0 = ConstraintLoadSolver(original, self.loads)
 
     def run(self, motion: MotionFn, duration: float, samples: int = 41,
             replay: bool = True) -> list[Check]:
@@ -114,13 +117,11 @@ class Verifier:
 
     def oracle(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
         """(b) Fictitious forces equal the original model's ``data.f`` projected on J."""
-        ext, orig = self.extended, self.original
-        got = ConstraintLoadSolver(ext, self.loads).solve(
-            embed(ext, q), embed(ext, v), embed(ext, a))
-        oracle = ConstraintLoadSolver(orig, self.loads)
+        ext = self.extended
+        got = self.loads1.solve(embed(ext, q), embed(ext, v), embed(ext, a))
         worst, scale = 0.0, 1.0
         for name, loads in got.items():
-            ref_w = oracle.solve(q, v, a, joints=[name], frame=loads.frame)[name].wrench
+            ref_w = self.loads0.solve(q, v, a, joints=[name], frame=loads.frame)[name].wrench
             cols = [COMPONENT_INDEX[c] for c in loads.components]
             worst = max(worst, float(np.abs(loads.values - ref_w[:, cols]).max()))
             scale = max(scale, float(np.abs(ref_w).max()))
@@ -170,8 +171,7 @@ class Verifier:
     def balance(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
         """(d) Constraint wrench = subtree momentum rate - gravity - external loads."""
         ext = self.extended
-        got = ConstraintLoadSolver(ext, self.loads).solve(
-            embed(ext, q), embed(ext, v), embed(ext, a))
+        got = self.loads1.solve(embed(ext, q), embed(ext, v), embed(ext, a))
         worst, scale = 0.0, 1.0
         for name, loads in got.items():
             expected = self._subtree_wrench(name, embed(ext, q), embed(ext, v), embed(ext, a),
