@@ -133,8 +133,8 @@ class ConstraintLoadSolver:
         }
         out: dict[str, JointLoads] = {}
         for name in names:
-            site = (robot.sites[name] if name in robot.sites and frame in (None,
-                    robot.sites[name].frame) else robot.site(name, frame or "child"))
+            own = robot.sites[name].frame if name in robot.sites else "child"
+            site = robot.site(name, frame or own)
             jid = _group_joint_id(robot, site)
             n = q.shape[0]
             frames = np.empty((n, 4, 4))
