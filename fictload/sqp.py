@@ -55,14 +55,10 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-import proxsuite
 from scipy.optimize import minimize
 
-# ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
-_proxqp = proxsuite.proxqp
-
-# ProxSuite must never see infinities; this stands in for them.
-_BIG = 1e20
+from .qp import BIG as _BIG
+from .qp import DenseQP, QPSolution
 
 ObjectiveFn = Callable[[np.ndarray], tuple[float, np.ndarray]]
 ResidualFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -210,6 +206,8 @@ class SQPOptions:
         second_order_correction: Try one second-order correction when the full step fails.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration.
+        qp_screening: Solve each QP on a working set of rows (exact; see
+            :mod:`fictload.qp`) instead of all rows.
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
             ill-conditioned planning QPs stalled above it until the iteration cap).
         verbose: Print one progress line per iteration.
@@ -232,6 +230,7 @@ class SQPOptions:
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 50
     qp_tol: float = 1e-8
+    qp_screening: bool = True
     verbose: bool = False
     callback: Callable[[IterationInfo], None] | None = None
 
@@ -397,72 +396,6 @@ def _kkt_residual(problem: NLPProblem, ev: _Evaluation, mult: Multipliers) -> fl
 
 
 @dataclass(frozen=True)
-class _QPSolution:
-    solved: bool
-    status: str
-    iterations: int
-    x: np.ndarray
-    y: np.ndarray
-    z_in: np.ndarray
-    z_box: np.ndarray
-
-
-class _DenseQP:
-    """A ProxSuite dense QP of fixed size, created once and updated on every solve.
-
-    Warm starting from the previous result was measured to be unreliable on successive
-    SQP-like QPs (about a third of feasible QPs came back PRIMAL_INFEASIBLE, and an explicit
-    ``WARM_START`` guess drops the box duals from ``results.z``), so every solve is cold.
-    ``update(..., update_preconditioner=True)`` then reproduces a fresh ``init`` to round-off,
-    while without it the duals drift (~1e-7), hence the flag.
-    """
-
-    def __init__(self, n: int, n_eq: int, n_in: int, options: SQPOptions,
-                 detect_infeasibility: bool):
-        self.n, self.n_eq, self.n_in = n, n_eq, n_in
-        self._qp = _proxqp.dense.QP(n, n_eq, n_in, True)
-        settings = self._qp.settings
-        settings.eps_abs = options.qp_tol
-        settings.eps_rel = 0.0
-        # ``max_iter`` caps outer (ALM) iterations only; each may run ``max_iter_in`` inner
-        # ones, and nearly inconsistent QPs otherwise take ~1e6 iterations (seconds).
-        settings.max_iter = options.qp_max_iter
-        settings.max_iter_in = options.qp_max_inner_iter
-        settings.verbose = False
-        if not detect_infeasibility:
-            # With the default certificate tolerance (1e-4) ProxSuite was seen to declare
-            # feasible elastic QPs with nearly parallel rows PRIMAL_INFEASIBLE.
-            settings.eps_primal_inf = 1e-14
-            settings.frequence_infeasibility_check = 2**31 - 1
-        self._initialised = False
-
-    def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, C: np.ndarray,
-              lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
-              ub: np.ndarray) -> _QPSolution:
-        """Solves ``min 0.5 x'Hx + g'x  s.t.  Ax = b, lower <= Cx <= upper, lb <= x <= ub``."""
-        def finite(v: np.ndarray) -> np.ndarray:
-            return np.clip(v, -_BIG, _BIG)
-
-        data = (H, g, A, b, C, finite(lower), finite(upper), finite(lb), finite(ub))
-        if self._initialised:
-            self._qp.update(*data, update_preconditioner=True)
-        else:
-            self._qp.init(*data)
-            self._initialised = True
-        self._qp.solve()
-        results = self._qp.results
-        return _QPSolution(
-            solved=results.info.status == _proxqp.PROXQP_SOLVED,
-            status=str(results.info.status).rsplit(".", 1)[-1],
-            iterations=int(results.info.iter),
-            x=np.array(results.x),
-            y=np.array(results.y),
-            z_in=np.array(results.z[: self.n_in]),
-            z_box=np.array(results.z[self.n_in:]),
-        )
-
-
-@dataclass(frozen=True)
 class _Step:
     p: np.ndarray
     multipliers: Multipliers
@@ -520,14 +453,18 @@ class _SQPSolver:
     def __init__(self, problem: NLPProblem, options: SQPOptions):
         self.problem = problem
         self.options = options
-        self._qps: dict[tuple[int, int, int, bool], _DenseQP] = {}
+        self._qps: dict[tuple[int, int, int, bool], DenseQP] = {}
 
     # ---- QP plumbing -----------------------------------------------------------------
 
-    def _qp(self, n: int, n_eq: int, n_in: int, detect_infeasibility: bool) -> _DenseQP:
+    def _qp(self, n: int, n_eq: int, n_in: int, detect_infeasibility: bool) -> DenseQP:
         key = (n, n_eq, n_in, detect_infeasibility)
         if key not in self._qps:
-            self._qps[key] = _DenseQP(n, n_eq, n_in, self.options, detect_infeasibility)
+            opts = self.options
+            self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol, max_iter=opts.qp_max_iter,
+                                     max_iter_in=opts.qp_max_inner_iter,
+                                     detect_infeasibility=detect_infeasibility,
+                                     screening=opts.qp_screening)
         return self._qps[key]
 
     def _linear_violation(self, ev: _Evaluation, p: np.ndarray) -> float:
@@ -536,7 +473,7 @@ class _SQPSolver:
                                                   pb.l_in, pb.u_in), initial=0.0))
 
     def _regular_qp(self, ev: _Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
-                    detect_infeasibility: bool = True) -> _QPSolution:
+                    detect_infeasibility: bool = True) -> QPSolution:
         """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
         pb = self.problem
         return self._qp(pb.n, pb.n_eq, pb.n_in, detect_infeasibility).solve(
@@ -544,7 +481,7 @@ class _SQPSolver:
             pb.lb - ev.x, pb.ub - ev.x)
 
     def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
-                    weight: float) -> _QPSolution:
+                    weight: float) -> QPSolution:
         """``min 0.5 p'Hp + g'p + weight * m(p)`` over ``lb - x <= p <= ub - x``.
 
         ``m(p)``, the largest violation of the linearised constraints, is modelled by one
@@ -579,19 +516,19 @@ class _SQPSolver:
             H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
             np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w)
         rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:])
-        return _QPSolution(solved=sol.solved, status=sol.status, iterations=sol.iterations,
-                           x=sol.x[:n], y=rows[:me], z_in=rows[me:],
-                           z_box=scale * sol.z_box[:n])
+        return QPSolution(solved=sol.solved, status=sol.status, iterations=sol.iterations,
+                          x=sol.x[:n], y=rows[:me], z_in=rows[me:],
+                          z_box=scale * sol.z_box[:n], rows=sol.rows)
 
     # ---- search direction ------------------------------------------------------------
 
-    def _acceptable(self, ev: _Evaluation, sol: _QPSolution) -> bool:
+    def _acceptable(self, ev: _Evaluation, sol: QPSolution) -> bool:
         """Whether a regular QP step can be used: solved, with multipliers of sane size."""
         cap = self.options.multiplier_limit * max(1.0, float(np.max(np.abs(ev.grad))))
         largest = max(np.max(np.abs(sol.y), initial=0.0), np.max(np.abs(sol.z_in), initial=0.0))
         return sol.solved and largest <= cap
 
-    def _qp_step(self, ev: _Evaluation, sol: _QPSolution, elastic: bool, penalty: float,
+    def _qp_step(self, ev: _Evaluation, sol: QPSolution, elastic: bool, penalty: float,
                  qp_iterations: int, infeasible: bool = False) -> _Step:
         return _Step(p=sol.x, multipliers=Multipliers(sol.y, sol.z_in, sol.z_box),
                      linear_violation=self._linear_violation(ev, sol.x), elastic=elastic,

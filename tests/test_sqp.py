@@ -1,7 +1,7 @@
 """Tests of fictload.sqp.
 
-Nonlinear programs with known solutions, comparisons with SLSQP, failure modes, and the
-ProxSuite conventions the solver relies on.
+Nonlinear programs with known solutions, comparisons with SLSQP and failure modes (the QP
+subproblems and ProxSuite's conventions are tested in test_qp.py).
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from fictload.sqp import (
     IterationInfo,
     NLPProblem,
     SQPOptions,
-    _DenseQP,
     solve_slsqp,
     solve_sqp,
 )
@@ -150,32 +149,6 @@ def planning_problem(tau_max: float, n_joints: int = 3,
                          n_eq=len(b), n_in=n_samples * n_joints, l_in=-tau_max,
                          u_in=tau_max, lb=-2.0, ub=2.0)
     return problem, basis.rest_to_rest_guess(q_start, q_end).reshape(-1)
-
-
-# ------------------------------------------------------------------- ProxSuite conventions
-
-
-def test_proxsuite_multiplier_conventions():
-    """H x + g + A'y + C'z_in + z_box = 0; z > 0 at upper, z < 0 at lower bounds."""
-    qp = _DenseQP(3, 1, 1, SQPOptions(qp_tol=1e-10), detect_infeasibility=True)
-    # min 0.5|x|^2 + g'x, x1 + x2 + x3 = 1, -10 <= x1 - x2 <= 0.5, -1 <= x <= 1.
-    hessian, g = np.eye(3), np.array([-3.0, 3.0, 0.0])
-    a, c = np.array([[1.0, 1.0, 1.0]]), np.array([[1.0, -1.0, 0.0]])
-    sol = qp.solve(hessian, g, a, np.array([1.0]), c, np.array([-10.0]), np.array([0.5]),
-                   -np.ones(3), np.ones(3))
-    assert sol.solved
-    np.testing.assert_allclose(hessian @ sol.x + g + a.T @ sol.y + c.T @ sol.z_in + sol.z_box,
-                               0.0, atol=1e-8)
-    assert sol.z_in[0] > 0  # the upper bound 0.5 is active
-    # Box only: the unconstrained minimiser (2, -2) is clipped to (1, -1).
-    box = _DenseQP(2, 0, 0, SQPOptions(qp_tol=1e-10), detect_infeasibility=True)
-    sol = box.solve(np.eye(2), np.array([-2.0, 2.0]), np.zeros((0, 2)), np.zeros(0),
-                    np.zeros((0, 2)), np.zeros(0), np.zeros(0), -np.ones(2), np.ones(2))
-    np.testing.assert_allclose(sol.z_box, [1.0, -1.0], atol=1e-6)
-    # A repeated solve on the same object (update path) gives the same answer.
-    again = box.solve(np.eye(2), np.array([-2.0, 2.0]), np.zeros((0, 2)), np.zeros(0),
-                      np.zeros((0, 2)), np.zeros(0), np.zeros(0), -np.ones(2), np.ones(2))
-    np.testing.assert_allclose(again.z_box, sol.z_box, atol=1e-12)
 
 
 # ------------------------------------------------------------------- known solutions

@@ -1,0 +1,201 @@
+"""Dense convex QPs for the SQP driver: ProxSuite with constraint generation.
+
+Problem::
+
+    minimise    0.5 x'Hx + g'x
+    subject to  Ax = b,   lower <= Cx <= upper,   lb <= x <= ub.
+
+ProxSuite's dense solver costs about 0.4 µs per inequality row and iteration on a
+39-variable planning QP (measured: 98 µs per iteration with 250 rows, 23 µs with 50), and
+of the 250 rows of such a QP (torque limits and path rows at every sample, variable bounds)
+only 20–30 are active. So :class:`DenseQP` solves the QP on a *working set* of rows — the
+rows active at its previous solve and those whose bound lies within a few previous step
+lengths of ``x = 0`` — then checks every other row at the solution and re-solves, warm,
+with the violated ones added. This is exact: when no left-out row is violated the working
+set's solution is the full QP's solution (its KKT conditions hold with zero multipliers on
+the left-out rows), and an infeasible working set proves the full QP infeasible.
+
+Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not through its
+``box_constraints`` option: a warm start cannot carry box duals (``solve(x, y, z)`` takes
+``z`` of the general rows only), and the box variant was measured to come back
+PRIMAL_INFEASIBLE on about a third of feasible SQP QPs when warm-started, even at its own
+solution. With plain rows a warm start from the previous multipliers cut ProxSuite's
+iterations from ~110 to ~15 per QP on the 3-joint planning problem. A warm solve that does
+not succeed is repeated cold.
+
+Multiplier sign convention (ProxSuite's)::
+
+    H x + g + A'y + C'z_in + z_box = 0,
+
+``z > 0`` where an upper bound is active, ``< 0`` where a lower bound is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import proxsuite
+
+# ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
+_proxqp = proxsuite.proxqp
+
+# ProxSuite must never see infinities; this stands in for them.
+BIG = 1e20
+
+
+@dataclass(frozen=True)
+class QPSolution:
+    """Outcome of :meth:`DenseQP.solve`.
+
+    Attributes:
+        solved: ProxSuite reported PROXQP_SOLVED (for the final working set).
+        status: ProxSuite's status name, e.g. ``PROXQP_PRIMAL_INFEASIBLE``.
+        iterations: ProxSuite iterations over all solves of this call.
+        x: Solution, shape (n,).
+        y: Equality multipliers, shape (n_eq,).
+        z_in: Multipliers of the rows of ``C``, shape (n_in,) (zero for rows left out).
+        z_box: Multipliers of the variable bounds, shape (n,).
+        rows: Inequality rows (general and bounds) in the final working set.
+    """
+
+    solved: bool
+    status: str
+    iterations: int
+    x: np.ndarray
+    y: np.ndarray
+    z_in: np.ndarray
+    z_box: np.ndarray
+    rows: int
+
+
+class DenseQP:
+    """Repeated dense QPs of fixed dimensions, solved by ProxSuite on a working set of rows.
+
+    Args:
+        n: Number of variables.
+        n_eq: Number of equality rows.
+        n_in: Number of two-sided inequality rows of ``C``.
+        tol: ProxSuite's absolute tolerance ``eps_abs``; also the violation a left-out row
+            may show before it is added.
+        max_iter: Cap on ProxSuite's outer iterations per solve.
+        max_iter_in: Cap on ProxSuite's inner iterations per outer iteration.
+        detect_infeasibility: Let ProxSuite certify primal infeasibility (off for QPs that
+            are feasible by construction, where its certificate was seen to be wrong).
+        screening: Use the working set; False solves every row every time.
+    """
+
+    def __init__(self, n: int, n_eq: int, n_in: int, *, tol: float = 1e-8,
+                 max_iter: int = 200, max_iter_in: int = 50,
+                 detect_infeasibility: bool = True, screening: bool = True):
+        self.n, self.n_eq, self.n_in = n, n_eq, n_in
+        self.tol = tol
+        self.max_iter, self.max_iter_in = max_iter, max_iter_in
+        self.detect_infeasibility = detect_infeasibility
+        self.screening = screening
+        self._identity = np.eye(n)
+        # Memory of the last successful solve: multipliers of every row and its step length.
+        self._y: np.ndarray | None = None
+        self._z = np.zeros(n_in + n)
+        self._step = np.inf
+
+    def _new_qp(self, rows: int):
+        qp = _proxqp.dense.QP(self.n, self.n_eq, rows)
+        settings = qp.settings
+        settings.eps_abs = self.tol
+        settings.eps_rel = 0.0
+        # ``max_iter`` caps outer (ALM) iterations only; each may run ``max_iter_in`` inner
+        # ones, and nearly inconsistent QPs otherwise take ~1e6 iterations (seconds).
+        settings.max_iter = self.max_iter
+        settings.max_iter_in = self.max_iter_in
+        settings.verbose = False
+        if not self.detect_infeasibility:
+            # With the default certificate tolerance (1e-4) ProxSuite was seen to declare
+            # feasible elastic QPs with nearly parallel rows PRIMAL_INFEASIBLE.
+            settings.eps_primal_inf = 1e-14
+            settings.frequence_infeasibility_check = 2**31 - 1
+        return qp
+
+    def _working_set(self, G: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+        """Rows to start from: previously active ones and those near their bound at x = 0."""
+        if not self.screening or not np.isfinite(self._step):
+            return np.flatnonzero((lower > -BIG) | (upper < BIG))
+        norms = np.maximum(np.linalg.norm(G, axis=1), 1e-300)
+        # Distance of x = 0 to the nearer bound along the row normal (< 0: violated).
+        distance = np.minimum(upper, -lower) / norms
+        radius = 3.0 * self._step + 10.0 * self.tol
+        return np.flatnonzero((distance <= radius) | (self._z != 0.0))
+
+    def _complementary(self, results, G: np.ndarray, lower: np.ndarray,
+                       upper: np.ndarray) -> bool:
+        """Whether a solve succeeded with every multiplier on a row at the bound it points at.
+
+        ProxSuite's stopping test covers the primal and dual residuals only; after a warm
+        start it was seen to stop at ``x`` 2e-4 inside a bound whose multiplier was 2.
+        """
+        if results.info.status != _proxqp.PROXQP_SOLVED:
+            return False
+        z = np.asarray(results.z)
+        values = G @ np.asarray(results.x)
+        distance = np.where(z > 0.0, upper - values, np.where(z < 0.0, values - lower, 0.0))
+        allowed = 10.0 * self.tol * max(1.0, float(np.max(np.abs(z), initial=0.0)))
+        return bool(np.max(np.abs(z) * np.abs(distance), initial=0.0) <= allowed)
+
+    def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, C: np.ndarray,
+              lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
+              ub: np.ndarray) -> QPSolution:
+        """Solves ``min 0.5 x'Hx + g'x  s.t.  Ax = b, lower <= Cx <= upper, lb <= x <= ub``.
+
+        Args:
+            H: Hessian, shape (n, n), positive semidefinite.
+            g: Linear term, shape (n,).
+            A: Equality rows, shape (n_eq, n); ``b`` shape (n_eq,).
+            C: Inequality rows, shape (n_in, n); ``lower``/``upper`` shape (n_in,), may be
+                infinite.
+            lb: Lower variable bounds, shape (n,), may be infinite; ``ub`` likewise.
+
+        Returns:
+            The solution; ``solved`` is False when ProxSuite fails or certifies
+            infeasibility.
+        """
+        G = np.vstack([C, self._identity])
+        lo = np.clip(np.concatenate([lower, lb]), -BIG, BIG)
+        up = np.clip(np.concatenate([upper, ub]), -BIG, BIG)
+        work = self._working_set(G, lo, up)
+        x = np.zeros(self.n)
+        y = self._y if self._y is not None else np.zeros(self.n_eq)
+        z = self._z
+        iterations = 0
+        while True:
+            qp = self._new_qp(len(work))
+            qp.init(H, g, A, b, G[work], lo[work], up[work])
+            warm = self._y is not None
+            if warm:
+                qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
+                qp.solve(x, y, z[work])
+                iterations += int(qp.results.info.iter)
+            if not warm or not self._complementary(qp.results, G[work], lo[work], up[work]):
+                qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                qp.solve()
+                iterations += int(qp.results.info.iter)
+            results = qp.results
+            solved = results.info.status == _proxqp.PROXQP_SOLVED
+            x, y = np.array(results.x), np.array(results.y)
+            z = np.zeros(self.n_in + self.n)
+            z[work] = results.z
+            if not solved:
+                break
+            values = G @ x
+            violated = np.flatnonzero(np.maximum(lo - values, values - up) > 10.0 * self.tol)
+            violated = np.setdiff1d(violated, work, assume_unique=True)
+            if violated.size == 0:
+                break
+            work = np.union1d(work, violated)
+        if solved:
+            self._y, self._z = y, z
+            self._step = float(np.linalg.norm(x))
+        else:
+            self._y, self._z, self._step = None, np.zeros(self.n_in + self.n), np.inf
+        return QPSolution(solved=solved, status=str(results.info.status).rsplit(".", 1)[-1],
+                          iterations=iterations, x=x, y=y, z_in=z[: self.n_in],
+                          z_box=z[self.n_in:], rows=len(work))
