@@ -65,7 +65,8 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
         lb=inf(lb), ub=inf(ub),
         curvature=(lambda x, y, z: tr.constraint_curvature(x, z)) if tr.least_squares
-        else None)
+        else None,
+        second_order=(lambda x, y, z: tr.second_order(x, z)) if tr.least_squares else None)
 
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,

@@ -32,13 +32,42 @@ Multiplier sign convention (ProxSuite's)::
 
 from __future__ import annotations
 
+import sys
+import types
 from dataclasses import dataclass
 
 import numpy as np
-import proxsuite
 
+
+def _import_portable_proxsuite() -> types.ModuleType:
+    """ProxSuite, with its portable build rather than the AVX2 / AVX-512 ones.
+
+    The vectorised builds were measured to be non-repeatable: the same QP solved twice in
+    fresh objects gave answers differing in the last bits (their results depend on where
+    the solver's work arrays land in memory; not threads: OMP_NUM_THREADS=1 changes
+    nothing), so SQP runs of a 234-variable human task drifted apart after a few
+    iterations. The portable build gave identical bits on every solve, at ~1.3x the time
+    per ProxSuite iteration. ``proxsuite/__init__`` picks its build through
+    ``proxsuite.instructionset``; a stand-in answering "no AVX" steers it. If ProxSuite
+    was imported before fictload, its choice stands (see :data:`PORTABLE`).
+    """
+    if "proxsuite" not in sys.modules:
+        shim = types.ModuleType("proxsuite.instructionset")
+        shim.has_AVX512F = shim.has_AVX2 = lambda: False  # type: ignore[attr-defined]
+        sys.modules["proxsuite.instructionset"] = shim
+        try:
+            import proxsuite  # noqa: F401  (registers itself in sys.modules)
+        finally:
+            del sys.modules["proxsuite.instructionset"]
+    return sys.modules["proxsuite"]
+
+
+_proxsuite = _import_portable_proxsuite()
 # ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
-_proxqp = proxsuite.proxqp
+_proxqp = _proxsuite.proxqp
+#: Whether the repeatable (portable) ProxSuite build is in use.
+PORTABLE = getattr(getattr(_proxsuite, "_submodule", None), "__name__", "").endswith(
+    "proxsuite_pywrap")
 
 # ProxSuite must never see infinities; this stands in for them.
 BIG = 1e20

@@ -102,6 +102,10 @@ class NLPProblem:
         curvature: Optional ``(x, y_eq, z_in) -> (n, n)``: the constraints' part of the
             Lagrangian Hessian, ``sum y_i grad^2 c_eq_i + sum z_i grad^2 c_in_i`` (or the
             part of it the caller knows), added to the Gauss-Newton Hessian.
+        second_order: Optional ``(x, y_eq, z_in) -> (n, n)``: everything of the Lagrangian
+            Hessian beyond ``J_r' J_r`` (``sum r_i grad^2 r_i`` and the constraints' part).
+            With it the Gauss-Newton SQP takes Newton steps on the active constraints'
+            null space once the active set has settled (:meth:`_SQPSolver._newton_hessian`).
     """
 
     n: int
@@ -115,6 +119,7 @@ class NLPProblem:
     lb: np.ndarray | None = None
     ub: np.ndarray | None = None
     curvature: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+    second_order: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if self.n < 1 or self.n_eq < 0 or self.n_in < 0:
@@ -442,6 +447,8 @@ class _SQPState:
     elastic: bool = False
     bfgs_scaled: bool = False
     damping: float = 0.0
+    active: np.ndarray | None = None  # rows with multipliers at the previous iteration
+    newton: bool = False  # the current B is the exact reduced Hessian
     recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
     n_evaluations: int = 1
     history: list[IterationInfo] = field(default_factory=list)
@@ -698,7 +705,8 @@ class _SQPSolver:
 
     def _updated_hessian(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
         if self.options.hessian == "gauss_newton":
-            B = self._gauss_newton(new)
+            gauss_newton = self._gauss_newton(new)
+            B = gauss_newton
             if self.problem.curvature is not None:
                 B = B + self.problem.curvature(new.x, mult.eq, mult.ineq)
             # Levenberg-Marquardt damping: Gauss-Newton is nearly flat along redundant
@@ -707,6 +715,14 @@ class _SQPSolver:
             scale = max(1.0, float(np.max(np.abs(np.diag(B)))))
             state.B = _positive_definite(B + state.damping * scale * np.eye(len(B)),
                                          self.options.gauss_newton_regularization)
+            active = self._active_rows(mult)
+            if (self.problem.second_order is not None and state.damping == 0.0
+                    and state.active is not None and np.array_equal(active, state.active)):
+                state.B = self._newton_hessian(new, mult, active, gauss_newton, state.B)
+                state.newton = True
+            else:
+                state.newton = False
+            state.active = active
             return
         old = state.ev
         s = new.x - old.x
@@ -720,6 +736,49 @@ class _SQPSolver:
             state.B = (sy / float(s @ s)) * np.eye(self.problem.n)
             state.bfgs_scaled = True
         state.B = _damped_bfgs_update(state.B, s, y)
+
+    def _active_rows(self, mult: Multipliers) -> np.ndarray:
+        """Indices of the inequality rows and bounds (offset by n_in) with a multiplier."""
+        floor = 1e-12 * max(1.0, float(np.max(np.abs(mult.ineq), initial=0.0)),
+                            float(np.max(np.abs(mult.box), initial=0.0)))
+        return np.concatenate([np.flatnonzero(np.abs(mult.ineq) > floor),
+                               self.problem.n_in + np.flatnonzero(np.abs(mult.box) > floor)])
+
+    def _newton_hessian(self, ev: _Evaluation, mult: Multipliers, active: np.ndarray,
+                        gauss_newton: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+        """Exact Lagrangian Hessian on the null space Z of the active constraints.
+
+        ``B = Z M Z' + Q G Q`` with ``M`` the reduced exact Hessian ``Z'HZ`` (eigenvalues
+        floored, as in :meth:`_gauss_newton`), ``G`` the Gauss-Newton matrix in use and
+        ``Q = I - ZZ'``. The reduced Hessian is what decides convergence: with Gauss-Newton
+        alone it converged linearly (ratio ~0.8 per iteration on a planning problem, whose
+        torques are large residuals), with it in a few steps. Unlike the usual
+        ``H + rho J_a'J_a`` convexification, this needs no large ``rho`` (seen at 1e5-1e6,
+        which made the QPs ill-conditioned and ProxSuite fail). The cross terms ``Z'HY`` are
+        dropped, as in reduced-Hessian SQP, which keeps two-step superlinear convergence.
+        It is used only while the active set stays the same (far from the solution the
+        exact reduced Hessian was measured to misguide the steps).
+        """
+        pb, n = self.problem, self.problem.n
+        exact = gauss_newton + pb.second_order(ev.x, mult.eq, mult.ineq)
+        rows = active[active < pb.n_in]
+        bounds = active[active >= pb.n_in] - pb.n_in
+        J = np.vstack([ev.J_eq, ev.J_in[rows], np.eye(n)[bounds]])
+        if len(J):
+            _, singular, vt = np.linalg.svd(J)
+            rank = int(np.sum(singular > 1e-10 * max(singular[0], 1e-300)))
+            Z = vt[rank:].T
+        else:
+            Z = np.eye(n)
+        if Z.shape[1] == 0:
+            return fallback
+        values, vectors = np.linalg.eigh(Z.T @ exact @ Z)
+        floor = self.options.gauss_newton_regularization * max(
+            1.0, float(np.max(np.diag(fallback))))
+        reduced = (vectors * np.maximum(values, floor)) @ vectors.T
+        Q = np.eye(n) - Z @ Z.T
+        B = Z @ reduced @ Z.T + Q @ fallback @ Q
+        return 0.5 * (B + B.T)
 
     # ---- main loop -------------------------------------------------------------------
 

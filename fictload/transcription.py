@@ -459,6 +459,104 @@ class Transcription:
         out = np.einsum("kc,kd,kij->cidj", self.B0, self.B0, per_sample)
         return out.reshape(self.nc * nf, self.nc * nf)
 
+    def second_order(self, x: np.ndarray, z_in: np.ndarray) -> np.ndarray:
+        """The Lagrangian Hessian beyond Gauss–Newton, (n, n), for the energy cost.
+
+        ``sum_i R_i grad^2 R_i + sum_i z_i grad^2 c_i`` with ``R`` the residuals handed to
+        the solver (:func:`fictload.nlp.to_nlp`: ``sqrt(2)`` times :meth:`residuals`, so
+        the first sum is ``2 sum r grad^2 r``) and ``c`` the rows of :meth:`inequalities`.
+        Every row that is a function of the torques enters through
+        :meth:`torque_curvature`; path rows through :meth:`constraint_curvature`; the
+        quadratic constraint-load limits also with their Gauss–Newton part, and torque–speed
+        rows with their smoothed velocity term. Orientation rows are left out.
+        """
+        e = self.evaluate(x)
+        N = len(self.times)
+        w = (self.weights * self.cost_scale)[:, None]
+        weights = np.zeros((N, self.nv))  # d^2 / d tau_ki^2 coefficient per sample and row
+        weights[:, self.real] += 2.0 * w * e.tau[:, self.real]
+        for joint, weight in self.task.constraint_load_weight.items():
+            rows = self.load_rows[joint]
+            weights[:, rows] += 2.0 * weight * w * e.tau[:, rows]
+        out = np.zeros((self.n, self.n))
+        start = 0
+        for i in self.limited:
+            weights[:, i] += z_in[start:start + N] / self.effort[i]
+            start += N
+        for joint, curve in self.task.torque_curves.items():
+            i = self.robot.velocity_index(joint)
+            up, down = z_in[start:start + N], z_in[start + N:start + 2 * N]
+            weights[:, i] += (up - down) / curve.stall
+            smooth = 1e-3 * curve.speed
+            bend = 0.5 * smooth**2 / (e.v[:, i]**2 + smooth**2) ** 1.5  # smooth_pos''
+            dvel = self._velocity_jacobian(i)
+            out += np.einsum("k,kn,km->nm", (up + down) * bend / curve.speed, dvel, dvel)
+            start += 2 * N
+        # Constraint-load limit rows are the last ones: sum_r F_r^2 / limit^2 per sample.
+        tail = len(z_in)
+        blocks = []
+        for joint, spec in self.task.constraint_load_limits.items():
+            for kind, limit in spec.items():
+                blocks.append((self._load_component_rows(joint, kind), limit))
+        tail -= N * len(blocks)
+        for rows, limit in blocks:
+            z = z_in[tail:tail + N]
+            ridx = [int(np.flatnonzero(e.rows == r)[0]) for r in rows]
+            weights[:, rows] += 2.0 * z[:, None] * e.tau[:, rows] / limit**2
+            out += 2.0 / limit**2 * np.einsum("k,krn,krm->nm", z, e.dtau[:, ridx],
+                                              e.dtau[:, ridx])
+            tail += N
+        out += self.torque_curvature(x, weights)
+        out += self.constraint_curvature(x, z_in)
+        return 0.5 * (out + out.T)
+
+    def torque_curvature(self, x: np.ndarray, weights: np.ndarray) -> np.ndarray:
+        """``sum_k sum_i weights[k, i] grad^2_x tau_i(t_k)``, (n, n).
+
+        Pinocchio's Python bindings have no second-order RNEA derivatives, so the per-sample
+        Hessian of ``phi_k = weights_k . tau(q, v, a)`` over (q, v, a) comes from forward
+        differences of the exact first derivatives (one batched call over ``N (1 + 2 nv)``
+        states, relative error ~1e-7): ``d^2 tau / da^2 = 0`` and ``d^2 tau / dv da = 0``
+        (``d tau / da = M(q)``), the rest by perturbing q and v. It is then chained
+        through the basis matrices.
+
+        Args:
+            x: The point, shape (n,).
+            weights: Coefficients per sample and velocity row, shape (N, nv).
+        """
+        e = self.evaluate(x)
+        N, nv = e.q.shape
+        step = 1e-6
+        eye = step * np.eye(nv)
+        q = np.concatenate([e.q, (e.q[:, None] + eye).reshape(-1, nv),
+                            np.repeat(e.q, nv, axis=0)])
+        v = np.concatenate([e.v, np.repeat(e.v, nv, axis=0),
+                            (e.v[:, None] + eye).reshape(-1, nv)])
+        a = np.concatenate([e.a, np.repeat(e.a, nv, axis=0), np.repeat(e.a, nv, axis=0)])
+        d = self.dynamics.derivatives(q, v, a)
+        lam = np.concatenate([weights, np.repeat(weights, nv, axis=0),
+                              np.repeat(weights, nv, axis=0)])
+        # Gradients of phi over q, v, a at every state: (3, states, nv).
+        grads = np.stack([np.einsum("si,sij->sj", lam, m)
+                          for m in (d.dtau_dq, d.dtau_dv, d.dtau_da)])
+        base = grads[:, :N]
+        by_q = (grads[:, N:N + N * nv].reshape(3, N, nv, nv) - base[:, :, None]) / step
+        by_v = (grads[:, N + N * nv:].reshape(3, N, nv, nv) - base[:, :, None]) / step
+        # by_q[b, k, j, i] = d(grad_b phi)_i / d q_j.  Blocks H[k, b, i, c, j] (b, c: q v a).
+        hess = np.zeros((N, 3, nv, 3, nv))
+        hess[:, 0, :, 0] = 0.5 * (by_q[0] + np.swapaxes(by_q[0], 1, 2))
+        hess[:, 1, :, 1] = 0.5 * (by_v[1] + np.swapaxes(by_v[1], 1, 2))
+        qv = 0.5 * (np.swapaxes(by_v[0], 1, 2) + by_q[1])  # d^2 phi / dq_i dv_j
+        hess[:, 0, :, 1] = qv
+        hess[:, 1, :, 0] = np.swapaxes(qv, 1, 2)
+        hess[:, 2, :, 0] = np.swapaxes(by_q[2], 1, 2)  # d^2 phi / da_i dq_j
+        hess[:, 0, :, 2] = by_q[2]
+        cols = self.free
+        hess = hess[:, :, cols][:, :, :, :, cols]
+        basis = np.stack([self.B0, self.B1, self.B2])  # (3, N, nc)
+        out = np.einsum("bkc,kbiej,ekd->cidj", basis, hess, basis, optimize=True)
+        return out.reshape(self.n, self.n)
+
     def _velocity_jacobian(self, index: int) -> np.ndarray:
         """d q'_index(t_k) / d x, (N, n)."""
         out = np.zeros((len(self.times), self.nc, len(self.free)))

@@ -86,3 +86,17 @@ def test_infeasible_working_set_is_reported_not_solved():
                           -5 * np.ones(2), 5 * np.ones(2))
     assert not infeasible.solved
     assert "INFEASIBLE" in infeasible.status or "MAX_ITER" in infeasible.status
+
+
+def test_repeatable_to_the_last_bit():
+    """The same QP from fresh copies in fresh objects: identical bits (the AVX builds of
+    ProxSuite were not; fictload.qp loads the portable one)."""
+    rng = np.random.default_rng(7)
+    data = random_qp(rng, 39, 6, 205)
+    answers = set()
+    for _ in range(6):
+        copies = [np.array(item, copy=True) for item in data]
+        sol = DenseQP(39, 6, 205, tol=1e-10, screening=False).solve(*copies)
+        assert sol.solved
+        answers.add(sol.x.tobytes())
+    assert len(answers) == 1

@@ -72,6 +72,30 @@ def test_gradients_match_finite_differences(variant):
         assert np.abs(fd_jr - jr).max() <= 1e-6 * np.abs(jr).max()
 
 
+@pytest.mark.parametrize("variant", ["energy", "curves_fictitious", "waypoints_cubic",
+                                     "free_orientation_simpson"])
+def test_lagrangian_hessian_matches_finite_differences(variant):
+    """2 J_r'J_r + second_order(x, z) is the Hessian of f + z'c (orientation rows left out)."""
+    tr = transcription(variant)
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=tr.n) * 0.3
+    names = tr.constraint_names()
+    z = rng.normal(size=len(names)) * np.array([kind != "orientation" for kind, _, _ in names])
+
+    def lagrangian_gradient(y):
+        _, grad = tr.objective(y)
+        return grad + tr.inequalities(y)[1].T @ z
+
+    fd = central_difference(lagrangian_gradient, x, h=1e-5)
+    fd = 0.5 * (fd + fd.T)
+    _, jr = tr.residuals(x)
+    exact = 2.0 * jr.T @ jr + tr.second_order(x, z)
+    assert np.abs(exact - fd).max() <= 1e-6 * np.abs(fd).max()  # measured 1.2e-7
+    # Without the torque part (Gauss–Newton + path curvature) it is far off.
+    approx = 2.0 * jr.T @ jr + tr.constraint_curvature(x, z)
+    assert np.abs(approx - fd).max() > 1e-3 * np.abs(fd).max()
+
+
 def test_fictitious_control_points_are_presolved_and_torques_invariant():
     plain, fict = transcription("energy"), transcription("curves_fictitious")
     assert plain.n == fict.n == 13 * 3  # fictitious control points fixed at 0: not variables
