@@ -157,6 +157,8 @@ class IterationInfo:
         penalty: Merit penalty parameter ``mu`` used for the step.
         elastic: Whether the step came from elastic mode (relaxed QP).
         qp_iterations: ProxSuite iterations spent in this major iteration.
+        hessian: The QP Hessian of the step: "G" Gauss-Newton (+ known constraint
+            curvature), "N" exact on the active constraints' null space, "B" BFGS.
     """
 
     iteration: int
@@ -169,18 +171,20 @@ class IterationInfo:
     penalty: float
     elastic: bool
     qp_iterations: int
+    hessian: str = "G"
 
     def format(self) -> str:
         """One fixed-width progress line (see :meth:`header`)."""
         return (f"{self.iteration:5d} {self.f:14.7e} {self.max_violation:9.2e} "
                 f"{self.step_norm:9.2e} {self.kkt:9.2e} {self.merit:14.7e} {self.alpha:8.2e} "
-                f"{self.penalty:8.1e} {'E' if self.elastic else ' '} {self.qp_iterations:5d}")
+                f"{self.penalty:8.1e} {'E' if self.elastic else ' '}{self.hessian} "
+                f"{self.qp_iterations:5d}")
 
     @staticmethod
     def header() -> str:
         """Column titles matching :meth:`format`."""
         return (" iter              f  max_viol      step       kkt          merit    alpha "
-                "penalty    qp_it")
+                "penalty  H qp_it")
 
 
 @dataclass(frozen=True)
@@ -848,7 +852,9 @@ class _SQPSolver:
         info = IterationInfo(iteration=k, f=ev.f, max_violation=ev.max_violation,
                              step_norm=step_norm, kkt=kkt, merit=ev.f + penalty * ev.violation,
                              alpha=alpha, penalty=penalty, elastic=step.elastic,
-                             qp_iterations=step.qp_iterations)
+                             qp_iterations=step.qp_iterations,
+                             hessian="B" if self.options.hessian == "bfgs"
+                             else "N" if state.newton else "G")
         state.history.append(info)
         if self.options.verbose:
             print(info.format())

@@ -62,6 +62,7 @@ class Evaluation:
         dposition: Its Jacobian w.r.t. x, (N, 3, n), or None.
         axis: End-effector orientation axis in world, (N, 3), or None.
         daxis: Its Jacobian w.r.t. x, (N, 3, n), or None.
+        twists: World joint Jacobians ``data.J`` at the samples, (N, 6, nv), or None.
     """
 
     x: np.ndarray
@@ -75,6 +76,7 @@ class Evaluation:
     dposition: np.ndarray | None
     axis: np.ndarray | None
     daxis: np.ndarray | None
+    twists: np.ndarray | None = None
 
     def torque_jacobian(self, index: int) -> np.ndarray:
         """d tau_index / d x at every sample, (N, n)."""
@@ -173,9 +175,9 @@ class Transcription:
                  + np.einsum("krj,kc->krcj", d.dtau_dv[:, rows][:, :, cols], self.B1)
                  + np.einsum("krj,kc->krcj", d.dtau_da[:, rows][:, :, cols], self.B2))
         dtau = chain.reshape(len(q), len(rows), self.n)
-        position = dposition = axis = daxis = None
+        position = dposition = axis = daxis = twists = None
         if self.ee_frame is not None:
-            position, jac_p, axis, jac_w = self._kinematics(q)
+            position, jac_p, axis, jac_w, twists = self._kinematics(q)
             # d/dP[c, j] of a function of q_k: its q-Jacobian column j times B0[k, c].
             dposition = np.einsum("kij,kc->kicj", jac_p[:, :, cols], self.B0).reshape(
                 len(q), 3, self.n)
@@ -183,19 +185,21 @@ class Transcription:
                 len(q), 3, self.n)
         self._cache = Evaluation(x=x.copy(), q=q, v=v, a=a, tau=d.tau, dtau=dtau, rows=rows,
                                  position=position, dposition=dposition, axis=axis,
-                                 daxis=daxis)
+                                 daxis=daxis, twists=twists)
         return self._cache
 
     def _kinematics(self, q: np.ndarray):
-        """End-effector point, its Jacobian, the oriented axis and its Jacobian."""
+        """End-effector point, its Jacobian, the oriented axis, its Jacobian, and the world
+        joint Jacobians (for :meth:`constraint_curvature`)."""
         model, data, fid = self.robot.model, self._data, self.ee_frame
         n = len(q)
+        twists = np.empty((n, 6, self.nv))
         pos, jac_p = np.empty((n, 3)), np.empty((n, 3, self.nv))
         axis, jac_w = np.empty((n, 3)), np.empty((n, 3, self.nv))
         local_axis = np.eye(3)["xyz".index(self.task.orientation.axis)] \
             if self.task.orientation else np.array([0.0, 0.0, 1.0])
         for k in range(n):
-            pin.computeJointJacobians(model, data, q[k])
+            twists[k] = pin.computeJointJacobians(model, data, q[k])
             pin.updateFramePlacement(model, data, fid)
             pose = data.oMf[fid]
             lever = pose.rotation @ self.ee_point
@@ -206,7 +210,7 @@ class Transcription:
             jac_p[k] = jac[:3] - _skew(lever) @ jac[3:]
             axis[k] = pose.rotation @ local_axis
             jac_w[k] = -_skew(axis[k]) @ jac[3:]  # d(R a) = w x (R a)
-        return pos, jac_p, axis, jac_w
+        return pos, jac_p, axis, jac_w, twists
 
     # ---------------------------------------------------------------- cost
 
@@ -379,7 +383,7 @@ class Transcription:
         upper = np.minimum(self.robot.upper, np.pi)
         q = np.zeros((5, self.nv))
         q[:, self.real] = rng.uniform(lower[self.real], upper[self.real], (5, len(self.real)))
-        _, jac_p, _, jac_w = self._kinematics(q)
+        _, jac_p, _, jac_w, _ = self._kinematics(q)
         jac = jac_p if jacobian == "position" else jac_w
         motion = np.abs(np.einsum("mi,kij->mkj", candidates, jac)).sum(axis=(1, 2))
         return candidates[motion > 1e-9]
@@ -426,8 +430,9 @@ class Transcription:
         """``sum_i z_i grad^2 c_i`` over the path rows, (n, n): what Gauss–Newton misses.
 
         Path rows are ``e_m . (x(q_k) - path_k) / h``; their curvature is the end-effector
-        point's exact Hessian (:func:`point_hessian`) chained through B0. Torque rows'
-        curvature (second derivatives of RNEA) is left out.
+        point's exact Hessian (:func:`point_hessian`, from the joint Jacobians the evaluation
+        at x already holds) chained through B0. The curvature of the torques is
+        :meth:`second_order`'s business (it costs N (1 + 2 nv) RNEA derivatives).
         """
         out = np.zeros((self.n, self.n))
         if self.task.path is None or not len(z_in):
@@ -442,18 +447,9 @@ class Transcription:
             axis = path.points[-1] - path.points[0]
             length = np.linalg.norm(axis)
             weights = weights + np.outer(rows, axis / length**2)
-        P = self.control_points(x)
-        q = self.B0 @ P
-        model, data, fid = self.robot.model, self._data, self.ee_frame
+        e = self.evaluate(x)
         cols = self.free
-        twists, points = np.empty((N, 6, self.nv)), np.empty((N, 3))
-        for k in range(N):
-            pin.computeJointJacobians(model, data, q[k])
-            pin.updateFramePlacement(model, data, fid)
-            pose = data.oMf[fid]
-            twists[k] = data.J
-            points[k] = pose.translation + pose.rotation @ self.ee_point
-        _, hess = point_hessian(twists, points, self._ancestors)  # (N, 3, nv, nv)
+        _, hess = point_hessian(e.twists, e.position, self._ancestors)  # (N, 3, nv, nv)
         per_sample = np.einsum("ki,kijl->kjl", weights, hess)[:, cols][:, :, cols]
         nf = len(cols)
         out = np.einsum("kc,kd,kij->cidj", self.B0, self.B0, per_sample)

@@ -6,6 +6,8 @@ subproblems and ProxSuite's conventions are tested in test_qp.py).
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.optimize import least_squares
@@ -403,3 +405,32 @@ def test_inconsistent_sizes_raise_value_error():
     with pytest.raises(ValueError, match=r"needs problem\.residual"):
         solve_sqp(NLPProblem(n=2, objective=quadratic), np.zeros(2),
                   SQPOptions(hessian="gauss_newton"))
+
+
+def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
+    """Large residuals at the optimum: Gauss-Newton crawls, the exact reduced Hessian not.
+
+    r(x) = A x + b |x|^2 - c with x0 + x1 + x2 = 1; the residual curvature
+    sum r_i grad^2 r_i = 2 (r . b) I is what Gauss-Newton leaves out.
+    """
+    rng = np.random.default_rng(3)
+    a, b, c = rng.normal(size=(4, 3)), 0.3 * rng.normal(size=4), 3.0 + rng.normal(size=4)
+
+    def residual(x):
+        return a @ x + b * (x @ x) - c, a + 2.0 * np.outer(b, x)
+
+    def constraints(x):
+        return np.array([x.sum() - 1.0]), np.ones((1, 3)), np.zeros(0), np.zeros((0, 3))
+
+    def second_order(x, y, z):
+        return 2.0 * float(residual(x)[0] @ b) * np.eye(3)
+
+    options = SQPOptions(hessian="gauss_newton", kkt_tol=1e-9, max_iter=30)
+    plain = NLPProblem(n=3, residual=residual, constraints=constraints, n_eq=1)
+    exact = dataclasses.replace(plain, second_order=second_order)
+    slow, fast = solve_sqp(plain, np.zeros(3), options), solve_sqp(exact, np.zeros(3), options)
+    assert slow.status == "iteration_limit"
+    assert fast.status == "optimal" and fast.iterations <= 8
+    assert "N" in "".join(info.hessian for info in fast.history)
+    reference = solve_slsqp(exact, np.zeros(3), SQPOptions(kkt_tol=1e-10))
+    np.testing.assert_allclose(fast.x, reference.x, atol=1e-6)
