@@ -263,8 +263,9 @@ def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
         for k, target in enumerate(points):
             seeds = statics.seeds(8) if previous is None else [previous]
             found = statics.ik(target, seeds, previous)
-            if found is None:
-                found = statics.ik(target, statics.seeds(8), previous)
+            if found is None and previous is not None:
+                found = statics.ik(target, [statics.project(target, previous),
+                                            *statics.seeds(8)], previous)
             if found is None:
                 raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
                                 f"t = {transcription.times[k]:.3g} s is out of reach of "

@@ -154,12 +154,34 @@ class StaticAnalysis:
                            method="SLSQP", bounds=list(zip(self.lower, self.upper, strict=True)),
                            constraints=[self._equality(target)],
                            options={"maxiter": 200, "ftol": 1e-12})
-            error = np.linalg.norm(self.position(res.x)[0] - target)
-            if error < 1e-6 and res.fun < best_value:
-                best, best_value = res.x, res.fun
+            # SLSQP may stop (iteration cap) a little off the point on long chains (seen at
+            # 30 links): finish with a kinematic projection, which keeps the posture.
+            q = self.project(target, res.x)
+            error = np.linalg.norm(self.position(q)[0] - target)
+            value = objective(q)[0]
+            if error < 1e-6 and value < best_value:
+                best, best_value = q, value
         if best is None:
             return None
         return best
+
+    def project(self, target: np.ndarray, q: np.ndarray, iterations: int = 30) -> np.ndarray:
+        """The posture nearest ``q`` (to first order) that puts the point on ``target``.
+
+        Damped Gauss–Newton on the position error along the movable axes
+        (``dq = -J'(JJ' + lambda I)^-1 e``), clipped to the joint limits; stops below 1e-12 m.
+        """
+        q = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        for _ in range(iterations):
+            point, jac = self.position(q)
+            error = (point - target)[self.axes]
+            if np.linalg.norm(error) < 1e-12:
+                break
+            jac = jac[self.axes]
+            damping = 1e-9 * max(1.0, float(np.trace(jac @ jac.T)))
+            step = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(len(error)), error)
+            q = np.clip(q - step, self.lower, self.upper)
+        return q
 
     def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin:
         """Best static torque-limit margin over postures on ``target``."""
