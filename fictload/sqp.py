@@ -214,7 +214,9 @@ class SQPOptions:
         max_line_search: Maximum number of trial points per line search.
         second_order_correction: Try one second-order correction when the full step fails.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
-        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration.
+        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
+            an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
+            iterations and 100 s, where 200 let ProxSuite certify infeasibility in 291).
         qp_screening: Solve each QP on a working set of rows (exact; see
             :mod:`fictload.qp`) instead of all rows.
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
@@ -237,7 +239,7 @@ class SQPOptions:
     max_line_search: int = 40
     second_order_correction: bool = True
     qp_max_iter: int = 200
-    qp_max_inner_iter: int = 50
+    qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
     qp_screening: bool = True
     verbose: bool = False
