@@ -15,7 +15,11 @@ and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
 
 1. Solve the QP  ``min 0.5 p'Bp + g'p  s.t.  J_eq p = -c_eq,
    l_in - c_in <= J_in p <= u_in - c_in,  lb - x <= p <= ub - x``
-   with ``B`` a damped-BFGS or Gauss-Newton approximation of the Lagrangian Hessian.
+   with ``B`` a damped-BFGS or Gauss-Newton approximation of the Lagrangian Hessian; with
+   ``problem.second_order`` the Gauss-Newton variant switches to the exact Hessian on the
+   null space of the active constraints while the active set stays the same
+   (:meth:`_SQPSolver._newton_hessian`). QPs are solved by :class:`fictload.qp.DenseQP`
+   (ProxSuite on a working set of rows, warm-started; exact).
 2. Elastic mode (after SNOPT): if that QP is not solved (infeasible linearisation, or
    ProxSuite's iteration cap) or its multipliers explode (nearly inconsistent
    linearisation), switch to the relaxed QP  ``min 0.5 p'Bp + g'p + mu * m(p)`` with a
