@@ -148,19 +148,23 @@ class StaticAnalysis:
                 grad = grad + 2 * smoothness * diff
             return value, grad
 
-        best, best_value = None, np.inf
+        best, best_value, stopped = None, np.inf, []
         for seed in seeds:
             res = minimize(objective, np.clip(seed, self.lower, self.upper), jac=True,
                            method="SLSQP", bounds=list(zip(self.lower, self.upper, strict=True)),
                            constraints=[self._equality(target)],
                            options={"maxiter": 200, "ftol": 1e-12})
+            error = np.linalg.norm(self.position(res.x)[0] - target)
+            if error < 1e-6 and res.fun < best_value:
+                best, best_value = res.x, res.fun
+            stopped.append(res.x)
+        if best is None:
             # SLSQP may stop (iteration cap) a little off the point on long chains (seen at
-            # 30 links): finish with a kinematic projection, which keeps the posture.
-            q = self.project(target, res.x)
-            error = np.linalg.norm(self.position(q)[0] - target)
-            value = objective(q)[0]
-            if error < 1e-6 and value < best_value:
-                best, best_value = q, value
+            # 30 links): rescue with a kinematic projection, which keeps the posture.
+            for q in (self.project(target, x) for x in stopped):
+                value = objective(q)[0]
+                if np.linalg.norm(self.position(q)[0] - target) < 1e-6 and value < best_value:
+                    best, best_value = q, value
         if best is None:
             return None
         return best
