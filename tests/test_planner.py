@@ -96,3 +96,20 @@ def test_constraint_load_limit_lowers_the_peak_at_an_energy_cost(pull_1n):
     peak = np.linalg.norm(result.constraint_loads(t)["j3"].values, axis=1).max()
     assert peak <= 100.0 * (1 + 1e-3)
     assert result.cost > pull_1n["slsqp"].cost * 1.01
+
+
+def test_kinematic_projection_lands_on_the_point_near_the_start():
+    """StaticAnalysis.project (the IK rescue for long chains) puts the tip on the target
+    and moves the posture little."""
+    from fictload.bundled import planar_chain
+    from fictload.statics import StaticAnalysis
+
+    robot = model_from_table(planar_chain(12))
+    statics = StaticAnalysis(robot, (), "j12_link", np.zeros(3), np.full(robot.nv, np.inf))
+    rng = np.random.default_rng(4)
+    q_true = rng.uniform(-1.0, 1.0, robot.nv)
+    target = statics.position(q_true)[0]
+    start = q_true + rng.normal(scale=0.05, size=robot.nv)
+    q = statics.project(target, start)
+    assert np.linalg.norm(statics.position(q)[0] - target) < 1e-10
+    assert np.abs(q - start).max() < 0.1
