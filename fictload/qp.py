@@ -112,16 +112,23 @@ class DenseQP:
         detect_infeasibility: Let ProxSuite certify primal infeasibility (off for QPs that
             are feasible by construction, where its certificate was seen to be wrong).
         screening: Use the working set; False solves every row every time.
+        max_radius: Cap on the working set's radius [units of x] (rows whose bound lies
+            within ``min(3 |x_prev|, max_radius)`` of x = 0 start in it). Any value gives
+            the same solutions; small ones trade ProxSuite rows for re-solves (on the 3R
+            planning task 0.1 cut the QP time by a quarter, mostly on the first solves,
+            which otherwise see every row).
     """
 
     def __init__(self, n: int, n_eq: int, n_in: int, *, tol: float = 1e-8,
                  max_iter: int = 200, max_iter_in: int = 50,
-                 detect_infeasibility: bool = True, screening: bool = True):
+                 detect_infeasibility: bool = True, screening: bool = True,
+                 max_radius: float = np.inf):
         self.n, self.n_eq, self.n_in = n, n_eq, n_in
         self.tol = tol
         self.max_iter, self.max_iter_in = max_iter, max_iter_in
         self.detect_infeasibility = detect_infeasibility
         self.screening = screening
+        self.max_radius = max_radius
         self._identity = np.eye(n)
         # Memory of the last successful solve: multipliers of every row and its step length.
         self._y: np.ndarray | None = None
@@ -147,12 +154,13 @@ class DenseQP:
 
     def _working_set(self, G: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
         """Rows to start from: previously active ones and those near their bound at x = 0."""
-        if not self.screening or not np.isfinite(self._step):
+        radius = min(3.0 * self._step, self.max_radius)
+        if not self.screening or not np.isfinite(radius):
             return np.flatnonzero((lower > -BIG) | (upper < BIG))
         norms = np.maximum(np.linalg.norm(G, axis=1), 1e-300)
         # Distance of x = 0 to the nearer bound along the row normal (< 0: violated).
         distance = np.minimum(upper, -lower) / norms
-        radius = 3.0 * self._step + 10.0 * self.tol
+        radius += 10.0 * self.tol
         return np.flatnonzero((distance <= radius) | (self._z != 0.0))
 
     def _complementary(self, results, G: np.ndarray, lower: np.ndarray,

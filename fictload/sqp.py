@@ -223,6 +223,8 @@ class SQPOptions:
             iterations and 100 s, where 200 let ProxSuite certify infeasibility in 291).
         qp_screening: Solve each QP on a working set of rows (exact; see
             :mod:`fictload.qp`) instead of all rows.
+        qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
+            only (:class:`fictload.qp.DenseQP`).
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
             ill-conditioned planning QPs stalled above it until the iteration cap).
         verbose: Print one progress line per iteration.
@@ -246,6 +248,7 @@ class SQPOptions:
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
     qp_screening: bool = True
+    qp_working_radius: float = 0.1
     verbose: bool = False
     callback: Callable[[IterationInfo], None] | None = None
 
@@ -481,7 +484,8 @@ class _SQPSolver:
             self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol, max_iter=opts.qp_max_iter,
                                      max_iter_in=opts.qp_max_inner_iter,
                                      detect_infeasibility=detect_infeasibility,
-                                     screening=opts.qp_screening)
+                                     screening=opts.qp_screening,
+                                     max_radius=opts.qp_working_radius)
         return self._qps[key]
 
     def _linear_violation(self, ev: _Evaluation, p: np.ndarray) -> float:
