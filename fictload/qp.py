@@ -119,6 +119,9 @@ class DenseQP:
             which otherwise see every row).
     """
 
+    #: Outer-iteration cap of a cold re-solve after a failed warm solve.
+    RETRY_OUTER = 20
+
     def __init__(self, n: int, n_eq: int, n_in: int, *, tol: float = 1e-8,
                  max_iter: int = 200, max_iter_in: int = 50,
                  detect_infeasibility: bool = True, screening: bool = True,
@@ -211,7 +214,16 @@ class DenseQP:
                 qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
                 qp.solve(x, y, z[work])
                 iterations += int(qp.results.info.iter)
-            if not warm or not self._complementary(qp.results, G[work], lo[work], up[work]):
+            certified = warm and qp.results.info.status == _proxqp.PROXQP_PRIMAL_INFEASIBLE
+            # A warm infeasibility certificate stands (the SQP double-checks infeasible
+            # linearisations itself): a cold re-run after one once took 38000 iterations
+            # (150 s, 260 variables) to end at the cap. A warm run that stopped at the cap
+            # or broke complementarity is repeated cold, a failed one with fewer outer
+            # iterations.
+            if not certified and (
+                    not warm or not self._complementary(qp.results, G[work], lo[work], up[work])):
+                if warm and qp.results.info.status != _proxqp.PROXQP_SOLVED:
+                    qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
                 qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
                 qp.solve()
                 iterations += int(qp.results.info.iter)
