@@ -20,8 +20,9 @@ Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not th
 ``z`` of the general rows only), and the box variant was measured to come back
 PRIMAL_INFEASIBLE on about a third of feasible SQP QPs when warm-started, even at its own
 solution. With plain rows a warm start from the previous multipliers cut ProxSuite's
-iterations from ~110 to ~15 per QP on the 3-joint planning problem. A warm solve that does
-not succeed is repeated cold.
+iterations from ~110 to ~15 per QP on the 3-joint planning problem. A warm solve that
+stops at the cap or breaks complementarity is repeated cold; a warm infeasibility
+certificate stands (see :meth:`DenseQP.solve`).
 
 Multiplier sign convention (ProxSuite's)::
 
