@@ -30,8 +30,8 @@ and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
    stationary point of ``v``: the problem is reported (locally) infeasible.
 3. Armijo backtracking on the exact penalty merit ``phi(x) = f(x) + mu * v(x)``; ``mu`` is
    increased whenever needed to make the step a descent direction (Nocedal & Wright,
-   eq. 18.36), and one second-order correction is tried when the full step fails
-   (avoids the Maratos effect).
+   eq. 18.36), and up to ``max_corrections`` successive second-order corrections are tried
+   when the full step fails (avoids the Maratos effect).
 
 The l-infinity (not l1) violation is used throughout because its elastic QP needs one
 slack instead of two per constraint row, which matters with hundreds of torque-limit rows.
@@ -216,7 +216,12 @@ class SQPOptions:
             ``multiplier_limit * max(1, ||grad f||_inf)``.
         armijo: Sufficient-decrease constant of the line search.
         max_line_search: Maximum number of trial points per line search.
-        second_order_correction: Try one second-order correction when the full step fails.
+        second_order_correction: Try second-order corrections when the full step fails.
+        max_corrections: Most successive corrections per step (each from the constraint
+            values at the previous corrected point; they stop once the merit test passes
+            or the violation stops falling). With 1, a 10-link planar chain stayed at the
+            200-iteration cap and a 3R task from an on-path start crawled (200
+            iterations); with 8 they converged in 130 and 35.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
             an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
@@ -244,6 +249,7 @@ class SQPOptions:
     armijo: float = 1e-4
     max_line_search: int = 40
     second_order_correction: bool = True
+    max_corrections: int = 8
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
@@ -693,13 +699,24 @@ class _SQPSolver:
                     return trial, alpha
                 if (attempt == 0 and opts.second_order_correction and not step.elastic
                         and trial.violation > ev.violation):
-                    corrected = self._second_order_correction(state, trial, p)
-                    if corrected is not None:
+                    # Successive corrections, each from the constraint values at the last
+                    # corrected point: along the curved path rows one correction often
+                    # leaves a violation that the penalty prices above the cost decrease.
+                    current, shift = trial, p
+                    for _ in range(opts.max_corrections):
+                        corrected = self._second_order_correction(state, current, shift)
+                        if corrected is None:
+                            break
                         soc_trial = self._trial(state, ev.x + corrected)
-                        if soc_trial is not None and (soc_trial.f + penalty * soc_trial.violation
-                                                      <= reference + opts.armijo * slope + noise):
+                        if soc_trial is None:
+                            break
+                        if (soc_trial.f + penalty * soc_trial.violation
+                                <= reference + opts.armijo * slope + noise):
                             state.recent.append((ev.f, ev.violation))
                             return soc_trial, 1.0
+                        if soc_trial.violation >= current.violation:
+                            break
+                        current, shift = soc_trial, corrected
                 # Safeguarded minimiser of the quadratic through merit0, slope and merit.
                 curvature = merit - merit0 - slope * alpha
                 shrink = -slope * alpha / (2.0 * curvature) if curvature > 0.0 else 0.5
