@@ -113,3 +113,30 @@ def test_kinematic_projection_lands_on_the_point_near_the_start():
     q = statics.project(target, start)
     assert np.linalg.norm(statics.position(q)[0] - target) < 1e-10
     assert np.abs(q - start).max() < 0.1
+
+
+def test_successive_corrections_let_a_redundant_chain_converge(tmp_path):
+    """Planar 5R (2 redundant joints, 1 mm path): with up to 8 second-order corrections per
+    step the SQP converges in fewer iterations than with one, to the SLSQP optimum."""
+    from fictload.bundled import planar_chain
+    from fictload.dh import save_table
+    from fictload.nlp import to_nlp
+    from fictload.planner import build_model, effort_limits, initial_guess
+    from fictload.sqp import SQPOptions, solve_slsqp, solve_sqp
+    from fictload.transcription import Transcription
+
+    save_table(planar_chain(5), tmp_path / "planar5r.yaml")
+    task = small("planar3r_pull_1N.yaml", model=tmp_path / "planar5r.yaml",
+                 end_effector="j5_link", torque_limits=None)
+    robot, _ = build_model(task)
+    effort = effort_limits(task, robot)
+    tr = Transcription(task, robot, effort)
+    x0 = initial_guess(task, robot, effort, tr)
+    tr.cost_scale = 1.0 / tr.objective(x0)[0]
+    problem = to_nlp(tr)
+    runs = {k: solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", max_corrections=k))
+            for k in (1, 8)}
+    reference = solve_slsqp(problem, x0, SQPOptions(max_iter=300))
+    assert runs[8].status == "optimal" and reference.status == "optimal"
+    assert runs[8].iterations < runs[1].iterations
+    assert runs[8].f == pytest.approx(reference.f, rel=1e-4)
