@@ -10,10 +10,11 @@ ProxSuite's dense solver costs about 0.4 µs per inequality row and iteration on
 of the 250 rows of such a QP (torque limits and path rows at every sample, variable bounds)
 only 20–30 are active. So :class:`DenseQP` solves the QP on a *working set* of rows — the
 rows active at its previous solve and those whose bound lies within a few previous step
-lengths of ``x = 0`` — then checks every other row at the solution and re-solves, warm,
-with the violated ones added. This is exact: when no left-out row is violated the working
-set's solution is the full QP's solution (its KKT conditions hold with zero multipliers on
-the left-out rows), and an infeasible working set proves the full QP infeasible.
+lengths (capped by ``max_radius``) of ``x = 0`` — then checks every other row at the
+solution and re-solves, warm, with the violated ones added. This is exact: when no
+left-out row is violated the working set's solution is the full QP's solution (its KKT
+conditions hold with zero multipliers on the left-out rows), and an infeasible working set
+proves the full QP infeasible.
 
 Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not through its
 ``box_constraints`` option: a warm start cannot carry box duals (``solve(x, y, z)`` takes
@@ -47,8 +48,8 @@ def _import_portable_proxsuite() -> types.ModuleType:
     fresh objects gave answers differing in the last bits (their results depend on where
     the solver's work arrays land in memory; not threads: OMP_NUM_THREADS=1 changes
     nothing), so SQP runs of a 234-variable human task drifted apart after a few
-    iterations. The portable build gave identical bits on every solve, at ~1.3x the time
-    per ProxSuite iteration. ``proxsuite/__init__`` picks its build through
+    iterations. The portable build gave identical bits on every solve, at ~1.3-1.6x the
+    time per ProxSuite iteration. ``proxsuite/__init__`` picks its build through
     ``proxsuite.instructionset``; a stand-in answering "no AVX" steers it. If ProxSuite
     was imported before fictload, its choice stands (see :data:`PORTABLE`).
     """
