@@ -78,9 +78,13 @@ class Evaluation:
     daxis: np.ndarray | None
     twists: np.ndarray | None = None
 
+    def positions(self, indices) -> list[int]:
+        """Where velocity indices sit among ``rows`` (i.e. along ``dtau``'s axis 1)."""
+        return [int(np.flatnonzero(self.rows == i)[0]) for i in indices]
+
     def torque_jacobian(self, index: int) -> np.ndarray:
         """d tau_index / d x at every sample, (N, n)."""
-        return self.dtau[:, int(np.flatnonzero(self.rows == index)[0])]
+        return self.dtau[:, self.positions([index])[0]]
 
 
 class Transcription:
@@ -125,8 +129,13 @@ class Transcription:
             self.path_basis, self.path_half_width = self._path_basis()
         if task.orientation is not None:
             self.orientation_basis = self._orientation_basis()
-        # Torque rows come first in the inequality vector; the path rows follow them.
-        self._path_rows_start = sum(1 for kind, _, _ in self.constraint_names()
+        # Inequality rows of each (kind, joint) block, in order, from the one description
+        # of the layout; torque rows come first, the path rows follow them.
+        blocks: dict[tuple[str, str], list[int]] = {}
+        for row, (kind, joint, _) in enumerate(self.constraint_names()):
+            blocks.setdefault((kind, joint), []).append(row)
+        self._blocks = {key: np.array(rows) for key, rows in blocks.items()}
+        self._path_rows_start = sum(len(rows) for (kind, _), rows in self._blocks.items()
                                     if kind.startswith("torque"))
 
     # ---------------------------------------------------------------- variables
@@ -224,12 +233,12 @@ class Transcription:
         root_w = np.sqrt(self.weights * self.cost_scale)[:, None]
         r, jr = [], []
         if self.task.cost == "energy":
-            idx = [int(np.flatnonzero(e.rows == i)[0]) for i in self.real]
+            idx = e.positions(self.real)
             r.append((root_w * e.tau[:, self.real]).reshape(-1))
             jr.append((root_w[:, :, None] * e.dtau[:, idx]).reshape(-1, self.n))
         for joint, weight in self.task.constraint_load_weight.items():
             force_rows = self.load_rows[joint]
-            ridx = [int(np.flatnonzero(e.rows == i)[0]) for i in force_rows]
+            ridx = e.positions(force_rows)
             scale = root_w * np.sqrt(weight)
             r.append((scale * e.tau[:, force_rows]).reshape(-1))
             jr.append((scale[:, :, None] * e.dtau[:, ridx]).reshape(-1, self.n))
@@ -254,7 +263,7 @@ class Transcription:
     def _metabolic(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         e, spec = self.evaluate(x), self.task.metabolic
         real = self.real
-        idx = [int(np.flatnonzero(e.rows == i)[0]) for i in real]
+        idx = e.positions(real)
         tau, vel = e.tau[:, real], e.v[:, real]
         heat = self.maintenance_heat()
         power, dpower = smooth_abs(tau * vel, spec.smoothing)
@@ -363,7 +372,7 @@ class Transcription:
         for joint, spec in self.task.constraint_load_limits.items():
             for kind, limit in spec.items():
                 rows = self._load_component_rows(joint, kind)
-                ridx = [int(np.flatnonzero(e.rows == r)[0]) for r in rows]
+                ridx = e.positions(rows)
                 vals = e.tau[:, rows]
                 add(np.sum(vals**2, axis=1) / limit**2,
                     2.0 * np.einsum("ki,kin->kn", vals, e.dtau[:, ridx]) / limit**2, -BIG, 1.0)
@@ -475,33 +484,26 @@ class Transcription:
             rows = self.load_rows[joint]
             weights[:, rows] += 2.0 * weight * w * e.tau[:, rows]
         out = np.zeros((self.n, self.n))
-        start = 0
+        names = self.robot.names
         for i in self.limited:
-            weights[:, i] += z_in[start:start + N] / self.effort[i]
-            start += N
+            weights[:, i] += z_in[self._blocks["torque", names[i]]] / self.effort[i]
         for joint, curve in self.task.torque_curves.items():
             i = self.robot.velocity_index(joint)
-            up, down = z_in[start:start + N], z_in[start + N:start + 2 * N]
+            up, down = z_in[self._blocks["torque_speed", names[i]]].reshape(2, N)
             weights[:, i] += (up - down) / curve.stall
             smooth = 1e-3 * curve.speed
             bend = 0.5 * smooth**2 / (e.v[:, i]**2 + smooth**2) ** 1.5  # smooth_pos''
             dvel = self._velocity_jacobian(i)
             out += np.einsum("k,kn,km->nm", (up + down) * bend / curve.speed, dvel, dvel)
-            start += 2 * N
-        # Constraint-load limit rows are the last ones: sum_r F_r^2 / limit^2 per sample.
-        tail = len(z_in)
-        blocks = []
+        # Constraint-load limit rows: sum_r F_r^2 / limit^2 per sample.
         for joint, spec in self.task.constraint_load_limits.items():
             for kind, limit in spec.items():
-                blocks.append((self._load_component_rows(joint, kind), limit))
-        tail -= N * len(blocks)
-        for rows, limit in blocks:
-            z = z_in[tail:tail + N]
-            ridx = [int(np.flatnonzero(e.rows == r)[0]) for r in rows]
-            weights[:, rows] += 2.0 * z[:, None] * e.tau[:, rows] / limit**2
-            out += 2.0 / limit**2 * np.einsum("k,krn,krm->nm", z, e.dtau[:, ridx],
-                                              e.dtau[:, ridx])
-            tail += N
+                rows = self._load_component_rows(joint, kind)
+                z = z_in[self._blocks[f"constraint_{kind}", joint]]
+                ridx = e.positions(rows)
+                weights[:, rows] += 2.0 * z[:, None] * e.tau[:, rows] / limit**2
+                out += 2.0 / limit**2 * np.einsum("k,krn,krm->nm", z, e.dtau[:, ridx],
+                                                  e.dtau[:, ridx])
         out += self.torque_curvature(x, weights)
         out += self.constraint_curvature(x, z_in)
         return 0.5 * (out + out.T)
