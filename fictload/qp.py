@@ -209,8 +209,9 @@ class DenseQP:
         z = self._z
         iterations = 0
         while True:
+            rows, low, high = G[work], lo[work], up[work]
             qp = self._new_qp(len(work))
-            qp.init(H, g, A, b, G[work], lo[work], up[work])
+            qp.init(H, g, A, b, rows, low, high)
             warm = self._y is not None
             if warm:
                 qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
@@ -223,7 +224,7 @@ class DenseQP:
             # or broke complementarity is repeated cold, a failed one with fewer outer
             # iterations.
             if not certified and (
-                    not warm or not self._complementary(qp.results, G[work], lo[work], up[work])):
+                    not warm or not self._complementary(qp.results, rows, low, high)):
                 if warm and qp.results.info.status != _proxqp.PROXQP_SOLVED:
                     qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
                 qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS

@@ -106,19 +106,22 @@ class Verifier:
             checks.insert(2, self.replay(motion, duration))
         return checks
 
+    def _embedded(self, q: np.ndarray, v: np.ndarray,
+                  a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The original model's (q, v, a) on the extended one (fictitious joints at zero)."""
+        return embed(self.extended, q), embed(self.extended, v), embed(self.extended, a)
+
     def torques(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
         """(a) Real-joint torques of the original and the extended model agree."""
         tau0 = self.dyn0.torques(q, v, a)
-        tau1 = self.dyn1.torques(embed(self.extended, q), embed(self.extended, v),
-                                 embed(self.extended, a))[:, self.extended.real_indices]
+        tau1 = self.dyn1.torques(*self._embedded(q, v, a))[:, self.extended.real_indices]
         err = _relative(tau1 - tau0, tau0)
         return Check("torques", err <= 1e-9, err, 1e-9, "relative",
                      f"max |tau| {np.abs(tau0).max():.6g} N m over {len(q)} samples")
 
     def oracle(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
         """(b) Fictitious forces equal the original model's ``data.f`` projected on J."""
-        ext = self.extended
-        got = self.loads1.solve(embed(ext, q), embed(ext, v), embed(ext, a))
+        got = self.loads1.solve(*self._embedded(q, v, a))
         worst, scale = 0.0, 1.0
         for name, loads in got.items():
             ref_w = self.loads0.solve(q, v, a, joints=[name], frame=loads.frame)[name].wrench
@@ -170,12 +173,11 @@ class Verifier:
 
     def balance(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
         """(d) Constraint wrench = subtree momentum rate - gravity - external loads."""
-        ext = self.extended
-        got = self.loads1.solve(embed(ext, q), embed(ext, v), embed(ext, a))
+        states = self._embedded(q, v, a)
+        got = self.loads1.solve(*states)
         worst, scale = 0.0, 1.0
         for name, loads in got.items():
-            expected = self._subtree_wrench(name, embed(ext, q), embed(ext, v), embed(ext, a),
-                                            loads.frames)
+            expected = self._subtree_wrench(name, *states, loads.frames)
             worst = max(worst, float(np.abs(loads.wrench_world - expected).max()))
             scale = max(scale, float(np.abs(expected).max()))
         err = worst / scale
@@ -226,7 +228,7 @@ class Verifier:
         ext = self.extended
         model, data = ext.model, ext.model.createData()
         fict, real = ext.fictitious_indices, ext.real_indices
-        Q, V, A = embed(ext, q), embed(ext, v), embed(ext, a)
+        Q, V, A = self._embedded(q, v, a)
         tau = self.dyn1.torques(Q, V, A)
         passive = self.dyn1.split(Q, V, np.zeros_like(A))
         phi = np.zeros((len(fict), ext.nv))
