@@ -222,6 +222,10 @@ class SQPOptions:
             or the violation stops falling). With 1, a 10-link planar chain stayed at the
             200-iteration cap and a 3R task from an on-path start crawled (200
             iterations); with 8 they converged in 130 and 35.
+        newton_floor: With ``problem.second_order``: least curvature of the exact reduced
+            Hessian relative to Gauss-Newton's (:meth:`_SQPSolver._newton_hessian`).
+            On the 3R planning task 0.5 / 0.3 / 0.1 / 0.05 / 0.01 took 27 / 17 / 10 / 14 /
+            35 iterations.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
             an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
@@ -250,6 +254,7 @@ class SQPOptions:
     max_line_search: int = 40
     second_order_correction: bool = True
     max_corrections: int = 8
+    newton_floor: float = 0.1
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
@@ -468,6 +473,7 @@ class _SQPState:
     damping: float = 0.0
     active: np.ndarray | None = None  # rows with multipliers at the previous iteration
     newton: bool = False  # the current B is the exact reduced Hessian
+    full_step: bool = False  # the last line search accepted (nearly) the full step
     recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
     n_evaluations: int = 1
     history: list[IterationInfo] = field(default_factory=list)
@@ -747,12 +753,9 @@ class _SQPSolver:
             state.B = _positive_definite(B + state.damping * scale * np.eye(len(B)),
                                          self.options.gauss_newton_regularization)
             active = self._active_rows(mult)
-            if (self.problem.second_order is not None and state.damping == 0.0
-                    and state.active is not None and np.array_equal(active, state.active)):
+            state.newton = self.problem.second_order is not None and state.full_step
+            if state.newton:
                 state.B = self._newton_hessian(new, mult, active, gauss_newton, state.B)
-                state.newton = True
-            else:
-                state.newton = False
             state.active = active
             return
         old = state.ev
@@ -779,16 +782,19 @@ class _SQPSolver:
                         gauss_newton: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Exact Lagrangian Hessian on the null space Z of the active constraints.
 
-        ``B = Z M Z' + Q G Q`` with ``M`` the reduced exact Hessian ``Z'HZ`` (eigenvalues
-        floored, as in :meth:`_gauss_newton`), ``G`` the Gauss-Newton matrix in use and
-        ``Q = I - ZZ'``. The reduced Hessian is what decides convergence: with Gauss-Newton
-        alone it converged linearly (ratio ~0.8 per iteration on a planning problem, whose
-        torques are large residuals), with it in a few steps. Unlike the usual
-        ``H + rho J_a'J_a`` convexification, this needs no large ``rho`` (seen at 1e5-1e6,
-        which made the QPs ill-conditioned and ProxSuite fail). The cross terms ``Z'HY`` are
-        dropped, as in reduced-Hessian SQP, which keeps two-step superlinear convergence.
-        It is used only while the active set stays the same (far from the solution the
-        exact reduced Hessian was measured to misguide the steps).
+        ``B = Z M Z' + Q G Q`` with ``G`` the Gauss-Newton matrix in use (``fallback``),
+        ``Q = I - ZZ'`` and ``M`` the reduced exact Hessian ``Z'HZ`` with its curvature
+        floored *relative to Gauss-Newton's*: the generalised eigenvalues of
+        ``(Z'HZ, Z'GZ)`` are raised to at least ``options.newton_floor``. The reduced
+        Hessian is what decides convergence: with Gauss-Newton alone it converged linearly
+        (ratio ~0.8 per iteration on a planning problem, whose torques are large residuals).
+        An absolute eigenvalue floor let directions of small or negative exact curvature
+        produce steps of several radians that the line search cut to 1 % (so it was used
+        only once the active set had settled: 28 iterations on the 3R task); floored at
+        0.1 of Gauss-Newton's curvature the steps stay sensible from the start (13).
+        Unlike the usual ``H + rho J_a'J_a`` convexification, this needs no large ``rho``
+        (seen at 1e5-1e6, which made the QPs ill-conditioned and ProxSuite fail). The cross
+        terms ``Z'HY`` are dropped, as in reduced-Hessian SQP.
         """
         pb, n = self.problem, self.problem.n
         exact = gauss_newton + pb.second_order(ev.x, mult.eq, mult.ineq)
@@ -803,10 +809,12 @@ class _SQPSolver:
             Z = np.eye(n)
         if Z.shape[1] == 0:
             return fallback
-        values, vectors = np.linalg.eigh(Z.T @ exact @ Z)
-        floor = self.options.gauss_newton_regularization * max(
-            1.0, float(np.max(np.diag(fallback))))
-        reduced = (vectors * np.maximum(values, floor)) @ vectors.T
+        # Generalised eigenvalues of (Z'HZ, Z'GZ) through G's Cholesky factor: M = L T L'.
+        factor = np.linalg.cholesky(Z.T @ fallback @ Z)
+        scaled = np.linalg.solve(factor, np.linalg.solve(factor, Z.T @ exact @ Z).T)
+        values, vectors = np.linalg.eigh(0.5 * (scaled + scaled.T))
+        lifted = factor @ vectors
+        reduced = (lifted * np.maximum(values, self.options.newton_floor)) @ lifted.T
         Q = np.eye(n) - Z @ Z.T
         B = Z @ reduced @ Z.T + Q @ fallback @ Q
         return 0.5 * (B + B.T)
@@ -869,6 +877,9 @@ class _SQPSolver:
             if self.options.hessian == "gauss_newton":
                 state.damping = (min(max(10.0 * state.damping, 1e-6), 1.0) if alpha < 0.5
                                  else 0.3 * state.damping if state.damping > 1e-9 else 0.0)
+                # Newton steps only after a step the line search did not cut: far from the
+                # solution (cut steps) the exact curvature misguides, Gauss-Newton does not.
+                state.full_step = alpha >= 0.5
             self._updated_hessian(state, new, mult)
             state.ev, state.penalty = new, penalty
         raise AssertionError("unreachable: the loop returns at k == max_iter")
