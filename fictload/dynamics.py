@@ -22,6 +22,7 @@ do not change the model's structure after binding it to :class:`InverseDynamics`
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -229,9 +230,15 @@ def _symmetrise_from_upper(matrices: np.ndarray) -> np.ndarray:
 
     Pinocchio only guarantees the upper triangle of ``data.M``.
     """
-    lower = np.tril_indices(matrices.shape[-1], -1)
+    lower = _strict_lower(matrices.shape[-1])
     matrices[:, lower[0], lower[1]] = matrices[:, lower[1], lower[0]]
     return matrices
+
+
+@functools.cache
+def _strict_lower(n: int) -> tuple[np.ndarray, np.ndarray]:
+    # np.tril_indices builds index grids every call (a fifth of a 3-joint RNEA batch).
+    return np.tril_indices(n, -1)
 
 
 # --------------------------------------------------------------------------------------------

@@ -443,6 +443,14 @@ class _Step:
 def _positive_definite(B: np.ndarray, relative: float) -> np.ndarray:
     """Nearest symmetric matrix with eigenvalues >= relative * max(1, largest)."""
     B = 0.5 * (B + B.T)
+    # Gershgorin's bound caps the largest eigenvalue, so a Cholesky factor of B - floor I
+    # proves the floor holds without the eigendecomposition (10 ms at n = 260).
+    bound = float(np.max(np.sum(np.abs(B), axis=1)))
+    try:
+        np.linalg.cholesky(B - relative * max(1.0, bound) * np.eye(len(B)))
+        return B
+    except np.linalg.LinAlgError:
+        pass
     values, vectors = np.linalg.eigh(B)
     floor = relative * max(1.0, float(values.max()))
     if values.min() >= floor:
@@ -506,12 +514,13 @@ class _SQPSolver:
                                                   pb.l_in, pb.u_in), initial=0.0))
 
     def _regular_qp(self, ev: _Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
-                    detect_infeasibility: bool = True) -> QPSolution:
-        """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
+                    detect_infeasibility: bool = True, optional: bool = False) -> QPSolution:
+        """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``;
+        ``optional``: see :meth:`fictload.qp.DenseQP.solve`."""
         pb = self.problem
         return self._qp(pb.n, pb.n_eq, pb.n_in, detect_infeasibility).solve(
             B, ev.grad, ev.J_eq, -c_eq, ev.J_in, pb.l_in - c_in, pb.u_in - c_in,
-            pb.lb - ev.x, pb.ub - ev.x)
+            pb.lb - ev.x, pb.ub - ev.x, optional=optional)
 
     def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
                     weight: float) -> QPSolution:
@@ -674,7 +683,8 @@ class _SQPSolver:
                                  p: np.ndarray) -> np.ndarray | None:
         """Step whose linearised constraints match the curvature seen at ``x + p``."""
         ev = state.ev
-        sol = self._regular_qp(ev, state.B, trial.c_eq - ev.J_eq @ p, trial.c_in - ev.J_in @ p)
+        sol = self._regular_qp(ev, state.B, trial.c_eq - ev.J_eq @ p, trial.c_in - ev.J_in @ p,
+                               optional=True)
         return sol.x if sol.solved else None
 
     def _line_search(self, state: _SQPState, step: _Step,

@@ -203,22 +203,23 @@ class Transcription:
         model, data, fid = self.robot.model, self._data, self.ee_frame
         n = len(q)
         twists = np.empty((n, 6, self.nv))
-        pos, jac_p = np.empty((n, 3)), np.empty((n, 3, self.nv))
-        axis, jac_w = np.empty((n, 3)), np.empty((n, 3, self.nv))
         local_axis = np.eye(3)["xyz".index(self.task.orientation.axis)] \
             if self.task.orientation else np.array([0.0, 0.0, 1.0])
-        for k in range(n):
+        rotation, origin, jac = np.empty((n, 3, 3)), np.empty((n, 3)), np.empty((n, 6, self.nv))
+        for k in range(n):  # Pinocchio calls only; the algebra is batched below
             twists[k] = pin.computeJointJacobians(model, data, q[k])
             pin.updateFramePlacement(model, data, fid)
             pose = data.oMf[fid]
-            lever = pose.rotation @ self.ee_point
-            jac = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED).reshape(
+            rotation[k], origin[k] = pose.rotation, pose.translation
+            jac[k] = pin.getFrameJacobian(model, data, fid, pin.LOCAL_WORLD_ALIGNED).reshape(
                 6, self.nv)
-            pos[k] = pose.translation + lever
-            # Velocity of a point offset by `lever` from the frame origin: v + w x lever.
-            jac_p[k] = jac[:3] - _skew(lever) @ jac[3:]
-            axis[k] = pose.rotation @ local_axis
-            jac_w[k] = -_skew(axis[k]) @ jac[3:]  # d(R a) = w x (R a)
+        lever = rotation @ self.ee_point
+        pos = origin + lever
+        linear, angular = np.swapaxes(jac[:, :3], 1, 2), np.swapaxes(jac[:, 3:], 1, 2)
+        # Velocity of a point offset by `lever` from the frame origin: v + w x lever.
+        jac_p = np.swapaxes(linear + _cross(angular, lever[:, None]), 1, 2)
+        axis = rotation @ local_axis
+        jac_w = np.swapaxes(_cross(angular, axis[:, None]), 1, 2)  # d(R a) = w x (R a)
         return pos, jac_p, axis, jac_w, twists
 
     # ---------------------------------------------------------------- cost
@@ -641,10 +642,6 @@ def point_hessian(twists: np.ndarray, point: np.ndarray, ancestors: np.ndarray
             + _cross(_cross(wk, wj), p[..., None, :]))
     hess = ancestors.T[..., None] * turn + _cross(wj, jp[..., None, :, :])
     return np.swapaxes(jp, -1, -2), np.moveaxis(hess, -1, -3)
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def _scatter(values: np.ndarray, real: np.ndarray, free: np.ndarray) -> np.ndarray:

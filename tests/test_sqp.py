@@ -434,3 +434,39 @@ def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
     assert "N" in "".join(info.hessian for info in fast.history)
     reference = solve_slsqp(exact, np.zeros(3), SQPOptions(kkt_tol=1e-10))
     np.testing.assert_allclose(fast.x, reference.x, atol=1e-6)
+
+
+def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():
+    """On the active constraints' null space Z, B has the exact Hessian's generalised
+    eigenvalues against Gauss-Newton's, raised to ``newton_floor``; elsewhere it is G."""
+    from scipy.linalg import eigh, null_space
+
+    from fictload import sqp
+
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(6, 4))
+    curvature = rng.normal(size=(4, 4))
+    curvature = 10.0 * (curvature + curvature.T)  # indefinite, larger than Gauss-Newton
+
+    def residual(x):
+        return a @ x, a
+
+    def constraints(x):
+        return np.array([x.sum() - 1.0]), np.ones((1, 4)), np.zeros(0), np.zeros((0, 4))
+
+    problem = NLPProblem(n=4, residual=residual, constraints=constraints, n_eq=1,
+                         second_order=lambda x, y, z: curvature)
+    solver = sqp._SQPSolver(problem, SQPOptions(hessian="gauss_newton", newton_floor=0.1))
+    ev = sqp._evaluate(problem, np.full(4, 0.25))
+    gauss_newton = solver._gauss_newton(ev)
+    mult = sqp.Multipliers(np.zeros(1), np.zeros(0), np.zeros(4))
+    B = solver._newton_hessian(ev, mult, np.zeros(0, dtype=int), gauss_newton, gauss_newton)
+
+    Z = null_space(np.ones((1, 4)))
+    exact = eigh(Z.T @ (gauss_newton + curvature) @ Z, Z.T @ gauss_newton @ Z, eigvals_only=True)
+    assert exact.min() < 0.1 < exact.max()  # both floored and exact directions
+    floored = eigh(Z.T @ B @ Z, Z.T @ gauss_newton @ Z, eigvals_only=True)
+    np.testing.assert_allclose(floored, np.maximum(exact, 0.1), rtol=1e-10, atol=1e-12)
+    Q = np.eye(4) - Z @ Z.T
+    np.testing.assert_allclose(Q @ B @ Q, Q @ gauss_newton @ Q, atol=1e-12)
+    np.testing.assert_allclose(B, B.T, atol=1e-14)
