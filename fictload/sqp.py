@@ -950,6 +950,8 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     QP settings do not apply. Two-sided inequalities are split into their finite sides.
     Box multipliers, which SciPy does not return, are recovered from the stationarity
     residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
+    SciPy's exit 8 (line search failed) counts as optimal when that KKT residual and the
+    violation are within the tolerances.
 
     Args:
         problem: The nonlinear program.
@@ -1014,9 +1016,16 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
 
     statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
     status = statuses.get(int(raw.status), "error")
+    kkt = _kkt_residual(pb, ev, mult)
+    if (int(raw.status) == 8 and ev.max_violation <= opts.feas_tol
+            and kkt <= opts.kkt_tol):
+        # "Positive directional derivative for linesearch": SLSQP's line search fails at
+        # round-off level at the optimum; seen on a planning test with one BLAS thread
+        # only (KKT residual 7e-8). Our own KKT test decides.
+        status = "optimal"
     if status == "optimal" and ev.max_violation > opts.feas_tol:
         status = "error"
     return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
-                     multipliers=mult, kkt_residual=_kkt_residual(pb, ev, mult),
+                     multipliers=mult, kkt_residual=kkt,
                      max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
                      history=(), message=str(raw.message), n_evaluations=n_evaluations)
