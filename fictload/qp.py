@@ -184,8 +184,8 @@ class DenseQP:
         return bool(np.max(np.abs(z) * np.abs(distance), initial=0.0) <= allowed)
 
     def solve(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, C: np.ndarray,
-              lower: np.ndarray, upper: np.ndarray, lb: np.ndarray, ub: np.ndarray,
-              optional: bool = False) -> QPSolution:
+              lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
+              ub: np.ndarray) -> QPSolution:
         """Solves ``min 0.5 x'Hx + g'x  s.t.  Ax = b, lower <= Cx <= upper, lb <= x <= ub``.
 
         Args:
@@ -195,10 +195,6 @@ class DenseQP:
             C: Inequality rows, shape (n_in, n); ``lower``/``upper`` shape (n_in,), may be
                 infinite.
             lb: Lower variable bounds, shape (n,), may be infinite; ``ub`` likewise.
-            optional: The caller can do without this solution (a second-order correction):
-                warm solves get :attr:`RETRY_OUTER` outer iterations and no cold retry.
-                (One correction QP of the 3R task otherwise took 41 ms, 20x a normal one,
-                to fail anyway.)
 
         Returns:
             The solution; ``solved`` is False when ProxSuite fails or certifies
@@ -217,8 +213,6 @@ class DenseQP:
             qp = self._new_qp(len(work))
             qp.init(H, g, A, b, rows, low, high)
             warm = self._y is not None
-            if warm and optional:
-                qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
             if warm:
                 qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
                 qp.solve(x, y, z[work])
@@ -229,16 +223,15 @@ class DenseQP:
             # (150 s, 260 variables) to end at the cap. A warm run that stopped at the cap
             # or broke complementarity is repeated cold, a failed one with fewer outer
             # iterations.
-            complementary = warm and self._complementary(qp.results, rows, low, high)
-            if not certified and not complementary and not (warm and optional):
+            if not certified and (
+                    not warm or not self._complementary(qp.results, rows, low, high)):
                 if warm and qp.results.info.status != _proxqp.PROXQP_SOLVED:
                     qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
                 qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
                 qp.solve()
                 iterations += int(qp.results.info.iter)
             results = qp.results
-            solved = results.info.status == _proxqp.PROXQP_SOLVED and (
-                complementary or not (warm and optional))
+            solved = results.info.status == _proxqp.PROXQP_SOLVED
             x, y = np.array(results.x), np.array(results.y)
             z = np.zeros(self.n_in + self.n)
             z[work] = results.z
@@ -253,7 +246,7 @@ class DenseQP:
         if solved:
             self._y, self._z = y, z
             self._step = float(np.linalg.norm(x))
-        elif not optional:  # a failed optional solve leaves the warm start as it was
+        else:
             self._y, self._z, self._step = None, np.zeros(self.n_in + self.n), np.inf
         return QPSolution(solved=solved, status=str(results.info.status).rsplit(".", 1)[-1],
                           iterations=iterations, x=x, y=y, z_in=z[: self.n_in],

@@ -514,13 +514,12 @@ class _SQPSolver:
                                                   pb.l_in, pb.u_in), initial=0.0))
 
     def _regular_qp(self, ev: _Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
-                    detect_infeasibility: bool = True, optional: bool = False) -> QPSolution:
-        """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``;
-        ``optional``: see :meth:`fictload.qp.DenseQP.solve`."""
+                    detect_infeasibility: bool = True) -> QPSolution:
+        """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
         pb = self.problem
         return self._qp(pb.n, pb.n_eq, pb.n_in, detect_infeasibility).solve(
             B, ev.grad, ev.J_eq, -c_eq, ev.J_in, pb.l_in - c_in, pb.u_in - c_in,
-            pb.lb - ev.x, pb.ub - ev.x, optional=optional)
+            pb.lb - ev.x, pb.ub - ev.x)
 
     def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
                     weight: float) -> QPSolution:
@@ -683,8 +682,7 @@ class _SQPSolver:
                                  p: np.ndarray) -> np.ndarray | None:
         """Step whose linearised constraints match the curvature seen at ``x + p``."""
         ev = state.ev
-        sol = self._regular_qp(ev, state.B, trial.c_eq - ev.J_eq @ p, trial.c_in - ev.J_in @ p,
-                               optional=True)
+        sol = self._regular_qp(ev, state.B, trial.c_eq - ev.J_eq @ p, trial.c_in - ev.J_in @ p)
         return sol.x if sol.solved else None
 
     def _line_search(self, state: _SQPState, step: _Step,
