@@ -224,8 +224,8 @@ class SQPOptions:
             iterations); with 8 they converged in 130 and 35.
         newton_floor: With ``problem.second_order``: least curvature of the exact reduced
             Hessian relative to Gauss-Newton's (:meth:`_SQPSolver._newton_hessian`).
-            On the 3R planning task 0.5 / 0.3 / 0.1 / 0.05 / 0.01 took 27 / 17 / 10 / 14 /
-            35 iterations.
+            Iterations on the 3R planning task / a planar 10-link chain: 1e-6 (about an
+            absolute floor) 185 / cap, 0.01 13 / 165, 0.1 13 / 68, 0.5 27 / 128.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
             an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
@@ -798,8 +798,9 @@ class _SQPSolver:
         (ratio ~0.8 per iteration on a planning problem, whose torques are large residuals).
         An absolute eigenvalue floor let directions of small or negative exact curvature
         produce steps of several radians that the line search cut to 1 % (so it was used
-        only once the active set had settled: 28 iterations on the 3R task); floored at
-        0.1 of Gauss-Newton's curvature the steps stay sensible from the start (13).
+        only once the active set had settled: 28 iterations on the 3R task, 185 when used
+        after every uncut step); floored at 0.1 of Gauss-Newton's curvature the steps stay
+        sensible from the start (13).
         Unlike the usual ``H + rho J_a'J_a`` convexification, this needs no large ``rho``
         (seen at 1e5-1e6, which made the QPs ill-conditioned and ProxSuite fail). The cross
         terms ``Z'HY`` are dropped, as in reduced-Hessian SQP.

@@ -140,3 +140,27 @@ def test_successive_corrections_let_a_redundant_chain_converge(tmp_path):
     assert runs[8].status == "optimal" and reference.status == "optimal"
     assert runs[8].iterations < runs[1].iterations
     assert runs[8].f == pytest.approx(reference.f, rel=1e-4)
+
+
+def test_reduced_newton_floor_relative_to_gauss_newton_converges_fast():
+    """3R 1 N: the exact reduced Hessian with its curvature floored at 0.1 of Gauss-Newton's
+    converges in a few iterations; with a near-absolute floor the steps along directions of
+    small exact curvature are cut and the SQP crawls (185 iterations measured)."""
+    from fictload.nlp import to_nlp
+    from fictload.planner import build_model, effort_limits, initial_guess
+    from fictload.sqp import SQPOptions, solve_sqp
+    from fictload.transcription import Transcription
+
+    task = small("planar3r_pull_1N.yaml")
+    robot, _ = build_model(task)
+    effort = effort_limits(task, robot)
+    tr = Transcription(task, robot, effort)
+    x0 = initial_guess(task, robot, effort, tr)
+    tr.cost_scale = 1.0 / tr.objective(x0)[0]
+    problem = to_nlp(tr)
+    relative = solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", newton_floor=0.1))
+    absolute = solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", newton_floor=1e-6,
+                                                 max_iter=60))
+    assert relative.status == "optimal" and relative.iterations <= 20
+    assert "N" in "".join(info.hessian for info in relative.history)
+    assert absolute.status == "iteration_limit"
