@@ -17,9 +17,10 @@ and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
    l_in - c_in <= J_in p <= u_in - c_in,  lb - x <= p <= ub - x``
    with ``B`` a damped-BFGS or Gauss-Newton approximation of the Lagrangian Hessian; with
    ``problem.second_order`` the Gauss-Newton variant switches to the exact Hessian on the
-   null space of the active constraints while the active set stays the same
-   (:meth:`_SQPSolver._newton_hessian`). QPs are solved by :class:`fictload.qp.DenseQP`
-   (ProxSuite on a working set of rows, warm-started; exact).
+   null space of the active constraints (curvature floored relative to Gauss-Newton's)
+   after every step the line search took whole (:meth:`_SQPSolver._newton_hessian`).
+   QPs are solved by :class:`fictload.qp.DenseQP` (ProxSuite on a working set of rows,
+   warm-started; exact).
 2. Elastic mode (after SNOPT): if that QP is not solved (infeasible linearisation, or
    ProxSuite's iteration cap) or its multipliers explode (nearly inconsistent
    linearisation), switch to the relaxed QP  ``min 0.5 p'Bp + g'p + mu * m(p)`` with a
@@ -109,7 +110,7 @@ class NLPProblem:
         second_order: Optional ``(x, y_eq, z_in) -> (n, n)``: everything of the Lagrangian
             Hessian beyond ``J_r' J_r`` (``sum r_i grad^2 r_i`` and the constraints' part).
             With it the Gauss-Newton SQP takes Newton steps on the active constraints'
-            null space once the active set has settled (:meth:`_SQPSolver._newton_hessian`).
+            null space after uncut steps (:meth:`_SQPSolver._newton_hessian`).
     """
 
     n: int
@@ -479,7 +480,6 @@ class _SQPState:
     elastic: bool = False
     bfgs_scaled: bool = False
     damping: float = 0.0
-    active: np.ndarray | None = None  # rows with multipliers at the previous iteration
     newton: bool = False  # the current B is the exact reduced Hessian
     full_step: bool = False  # the last line search accepted (nearly) the full step
     recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
@@ -760,11 +760,10 @@ class _SQPSolver:
             scale = max(1.0, float(np.max(np.abs(np.diag(B)))))
             state.B = _positive_definite(B + state.damping * scale * np.eye(len(B)),
                                          self.options.gauss_newton_regularization)
-            active = self._active_rows(mult)
             state.newton = self.problem.second_order is not None and state.full_step
             if state.newton:
-                state.B = self._newton_hessian(new, mult, active, gauss_newton, state.B)
-            state.active = active
+                state.B = self._newton_hessian(new, mult, self._active_rows(mult),
+                                               gauss_newton, state.B)
             return
         old = state.ev
         s = new.x - old.x
