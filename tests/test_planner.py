@@ -21,6 +21,21 @@ def small(name: str, **changes):
     return load_task(TASKS / name).with_changes(**changes)
 
 
+def scaled_problem(task):
+    """The task's NLP and initial guess as :func:`fictload.planner.plan` hands them to the
+    solvers (cost scaled to 1 at the initial guess)."""
+    from fictload.nlp import to_nlp
+    from fictload.planner import build_model, effort_limits, initial_guess
+    from fictload.transcription import Transcription
+
+    robot, _ = build_model(task)
+    effort = effort_limits(task, robot)
+    tr = Transcription(task, robot, effort)
+    x0 = initial_guess(task, robot, effort, tr)
+    tr.cost_scale = 1.0 / tr.objective(x0)[0]
+    return to_nlp(tr), x0
+
+
 @pytest.fixture(scope="module")
 def pull_1n():
     return {solver: plan(small("planar3r_pull_1N.yaml"), solver=solver, check_first=False)
@@ -120,20 +135,11 @@ def test_successive_corrections_let_a_redundant_chain_converge(tmp_path):
     step the SQP converges in fewer iterations than with one, to the SLSQP optimum."""
     from fictload.bundled import planar_chain
     from fictload.dh import save_table
-    from fictload.nlp import to_nlp
-    from fictload.planner import build_model, effort_limits, initial_guess
     from fictload.sqp import SQPOptions, solve_slsqp, solve_sqp
-    from fictload.transcription import Transcription
 
     save_table(planar_chain(5), tmp_path / "planar5r.yaml")
-    task = small("planar3r_pull_1N.yaml", model=tmp_path / "planar5r.yaml",
-                 end_effector="j5_link", torque_limits=None)
-    robot, _ = build_model(task)
-    effort = effort_limits(task, robot)
-    tr = Transcription(task, robot, effort)
-    x0 = initial_guess(task, robot, effort, tr)
-    tr.cost_scale = 1.0 / tr.objective(x0)[0]
-    problem = to_nlp(tr)
+    problem, x0 = scaled_problem(small("planar3r_pull_1N.yaml", model=tmp_path / "planar5r.yaml",
+                                       end_effector="j5_link", torque_limits=None))
     runs = {k: solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", max_corrections=k))
             for k in (1, 8)}
     reference = solve_slsqp(problem, x0, SQPOptions(max_iter=300))
@@ -146,18 +152,9 @@ def test_reduced_newton_floor_relative_to_gauss_newton_converges_fast():
     """3R 1 N: the exact reduced Hessian with its curvature floored at 0.1 of Gauss-Newton's
     converges in a few iterations; with a near-absolute floor the steps along directions of
     small exact curvature are cut and the SQP crawls (185 iterations measured)."""
-    from fictload.nlp import to_nlp
-    from fictload.planner import build_model, effort_limits, initial_guess
     from fictload.sqp import SQPOptions, solve_sqp
-    from fictload.transcription import Transcription
 
-    task = small("planar3r_pull_1N.yaml")
-    robot, _ = build_model(task)
-    effort = effort_limits(task, robot)
-    tr = Transcription(task, robot, effort)
-    x0 = initial_guess(task, robot, effort, tr)
-    tr.cost_scale = 1.0 / tr.objective(x0)[0]
-    problem = to_nlp(tr)
+    problem, x0 = scaled_problem(small("planar3r_pull_1N.yaml"))
     relative = solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", newton_floor=0.1))
     absolute = solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", newton_floor=1e-6,
                                                  max_iter=60))
