@@ -16,7 +16,6 @@ import numpy as np
 import pinocchio as pin
 
 from .dh import DHTable, load_table
-from .dynamics import JointTerms
 from .exceptions import ConversionError, ModelError
 from .fictitious import (
     ConstraintRow,
@@ -25,6 +24,7 @@ from .fictitious import (
     extend,
     reporting_offset,
 )
+from .joint_terms import JointTerms
 from .urdf import UNLIMITED, table_to_urdf_string
 
 

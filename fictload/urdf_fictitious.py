@@ -65,10 +65,10 @@ import yourdfpy
 from lxml import etree
 
 from .dh import COMPONENTS
-from .dynamics import JointTerms
 from .exceptions import ConversionError, ExtensionError, ModelError
 from .fictitious import ConstraintRow, FictitiousRequest, _check_words, parse_request
 from .files import write_text_atomic
+from .joint_terms import JointTerms
 from .model import ConstraintSite, RobotModel, _joint_arrays
 from .urdf import UNLIMITED
 

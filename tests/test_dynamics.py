@@ -16,7 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fictload.bundled import example_robots_dir
-from fictload.dynamics import InverseDynamics, JointTerms
+from fictload.dynamics import InverseDynamics
+from fictload.joint_terms import JointTerms
 from fictload.loads import ExternalLoad, resolve_loads
 
 FD_STEP = 1e-6
