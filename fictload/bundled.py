@@ -42,25 +42,6 @@ def planar_chain(links: int, length: float = 3.0, mass: float = 30.0,
                    gravity=np.array([0.0, -9.81, 0.0]))
 
 
-def example_robots_dir() -> Path:
-    """The robots folder of example-robot-data 6.x (URDFs only, under cmeel.prefix/share).
-
-    Raises:
-        FileNotFoundError: The package is not installed.
-    """
-    import sys
-
-    import pinocchio
-
-    candidates = [Path(pinocchio.__file__).parents[4]] + [Path(p) / "cmeel.prefix"
-                                                          for p in sys.path]
-    for prefix in candidates:
-        robots = prefix / "share" / "example-robot-data" / "robots"
-        if robots.is_dir():
-            return robots
-    raise FileNotFoundError("example-robot-data URDFs not found (pip install example-robot-data)")
-
-
 def model_path(name: str) -> Path:
     """Path of a bundled DH table, e.g. ``model_path("planar3r")``."""
     path = MODELS_DIR / f"{name}.yaml"

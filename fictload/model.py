@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .dh import DHTable, load_table
+from .dh import DHTable
 from .exceptions import ConversionError, ModelError
 from .fictitious import (
     ConstraintRow,
@@ -234,13 +234,3 @@ def model_from_urdf(path: str | Path) -> RobotModel:
                       lower=np.array(model.lowerPositionLimit),
                       upper=np.array(model.upperPositionLimit), effort=np.array(effort))
 
-
-def load_model(path: str | Path, requests: Iterable[FictitiousRequest] = (),
-               strict: bool = False) -> RobotModel:
-    """Model from a DH table file (``.yaml``, ``.yml``, ``.json``) or a ``.urdf`` file."""
-    path = Path(path)
-    if path.suffix.lower() == ".urdf":
-        from .urdf_fictitious import model_with_fictitious
-
-        return model_with_fictitious(path, list(requests))
-    return model_from_table(load_table(path, strict=strict), requests)

@@ -19,8 +19,8 @@ import numpy as np
 
 from .loads import ExternalLoad
 from .outputs import write_outputs
-from .planner import PlanResult, analyse, build_model, effort_limits, plan
-from .task import Task, load_task
+from .planner import PlanResult, analyse, effort_limits, plan
+from .task import Task, load_task, task_models
 from .verify import Check, Verifier
 
 TASKS = Path(__file__).parent / "tasks"
@@ -82,7 +82,7 @@ def largest_feasible_pull(task: Task, low: float = 1000.0, high: float = 10000.0
                           tolerance: float = 5.0,
                           progress: Callable[[str], None] | None = None) -> float:
     """Largest pull [N] along -X whose static best margin stays >= 0 (bisection)."""
-    robot, _ = build_model(task)
+    robot, _ = task_models(task)
     effort = effort_limits(task, robot)
 
     def feasible(force: float) -> bool:
@@ -153,7 +153,7 @@ def reproduce_3r(outdir: str | Path, solver: str | None = None, plots: bool = Tr
 def verify_result(result: PlanResult) -> list[Check]:
     """Inverse-dynamics, oracle, forward-replay, balance and DAE checks of a planned result."""
     task = result.task
-    extended, original = build_model(task)
+    extended, original = task_models(task)
     real = extended.real_indices
     P = result.control_points[:, real]
 

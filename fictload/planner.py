@@ -12,20 +12,19 @@ joint and time where it cannot be met — never as ``"optimal"``.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
 from .bspline import BSplineBasis
 from .constraints import ConstraintLoadSolver, JointLoads
-from .dh import load_table
 from .exceptions import ModelError, TaskError
-from .model import RobotModel, model_from_table
+from .model import RobotModel
 from .statics import Margin, StaticAnalysis
-from .task import Task
+from .task import Task, load_task, task_models
 from .transcription import Transcription
 
 
@@ -126,31 +125,6 @@ class PlanResult:
 
 
 # ------------------------------------------------------------------ model and checks
-
-
-def build_model(task: Task) -> tuple[RobotModel, RobotModel]:
-    """(model with the task's fictitious joints, model without) for a task, with the
-    task's gravity if it sets one."""
-    models = _build_models(task)
-    if task.gravity is not None:
-        for robot in models:
-            robot.model.gravity = pin.Motion(np.array(task.gravity, dtype=float), np.zeros(3))
-    return models
-
-
-def _build_models(task: Task) -> tuple[RobotModel, RobotModel]:
-    suffix = task.model.suffix.lower()
-    if suffix == ".urdf":
-        from .urdf_fictitious import model_with_fictitious, model_with_sites
-
-        keep = task.keep or None
-        extended = model_with_fictitious(task.model, task.fictitious, lock=task.lock, keep=keep)
-        original = model_with_sites(task.model, task.fictitious, lock=task.lock, keep=keep)
-        return extended, original
-    if task.lock or task.keep:
-        raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
-    table = load_table(task.model)
-    return model_from_table(table, task.fictitious), model_from_table(table)
 
 
 def effort_limits(task: Task, robot: RobotModel) -> np.ndarray:
@@ -300,12 +274,12 @@ def fit_control_points(transcription: Transcription, q: np.ndarray) -> np.ndarra
 # ------------------------------------------------------------------ planning
 
 
-def plan(task: Task, progress: Callable[[str], None] | None = None,
+def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None) -> PlanResult:
     """Plan the optimal motion of a task.
 
     Args:
-        task: The validated task.
+        task: The validated task, or the path of a task file.
         progress: Called with one line per stage / iteration (``None``: silent).
         check_first: Run the static feasibility check before optimising; an infeasible
             task is then reported without optimising.
@@ -316,8 +290,10 @@ def plan(task: Task, progress: Callable[[str], None] | None = None,
     """
     from .nlp import solve_transcription
 
+    if not isinstance(task, Task):
+        task = load_task(task)
     started = time.perf_counter()
-    robot, _ = build_model(task)
+    robot, _ = task_models(task)
     check_task(task, robot)
     effort = effort_limits(task, robot)
     name = solver or task.solver.name

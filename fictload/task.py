@@ -22,7 +22,9 @@ import numpy as np
 from .dh import _did_you_mean, read_structured_file
 from .exceptions import ExtensionError, TableError, TaskError
 from .fictitious import FictitiousRequest, request_from_dict
+from .loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
 from .loads import ExternalLoad
+from .model import RobotModel
 
 TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
@@ -254,12 +256,9 @@ class _TaskReader:
 
     def _model_path(self, text: str) -> Path:
         """A path relative to the task file, or ``example-robot-data:<relative path>``."""
-        prefix = "example-robot-data:"
-        if text.startswith(prefix):
-            from .bundled import example_robots_dir
-
+        if text.startswith(EXAMPLE_ROBOT_DATA):
             try:
-                return example_robots_dir() / text[len(prefix):]
+                return resolve_source(text)
             except FileNotFoundError as exc:
                 raise self.fail("model", str(exc)) from None
         return (self.base / text).resolve()
@@ -462,3 +461,12 @@ def load_task(path: str | Path) -> Task:
     except TableError as exc:
         raise TaskError(str(exc)) from None
     return task_from_dict(data, path.parent, str(path))
+
+
+def task_models(task: Task) -> tuple[RobotModel, RobotModel]:
+    """(model with the task's fictitious joints, model without) for a task, with the
+    task's gravity if it sets one (see :func:`fictload.loading.load_models`)."""
+    if (task.lock or task.keep) and task.model.suffix.lower() != ".urdf":
+        raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
+    return load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,
+                       gravity=task.gravity)

@@ -15,9 +15,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fictload.bundled import example_robots_dir
 from fictload.dynamics import InverseDynamics
 from fictload.joint_terms import JointTerms
+from fictload.loading import example_robots_dir
 from fictload.loads import ExternalLoad, resolve_loads
 
 FD_STEP = 1e-6

@@ -16,7 +16,7 @@ import pytest
 from fictload import planner
 from fictload.constraints import ConstraintLoadSolver
 from fictload.statics import StaticAnalysis
-from fictload.task import load_task
+from fictload.task import load_task, task_models
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "fictload" / "tasks" / "human_urdf_lever_pull.yaml"
@@ -43,7 +43,7 @@ def task():
 
 @pytest.fixture(scope="module")
 def robot(task):
-    return planner.build_model(task)[0]
+    return task_models(task)[0]
 
 
 @pytest.fixture(scope="module")

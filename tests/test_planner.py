@@ -25,10 +25,11 @@ def scaled_problem(task):
     """The task's NLP and initial guess as :func:`fictload.planner.plan` hands them to the
     solvers (cost scaled to 1 at the initial guess)."""
     from fictload.nlp import to_nlp
-    from fictload.planner import build_model, effort_limits, initial_guess
+    from fictload.planner import effort_limits, initial_guess
+    from fictload.task import task_models
     from fictload.transcription import Transcription
 
-    robot, _ = build_model(task)
+    robot, _ = task_models(task)
     effort = effort_limits(task, robot)
     tr = Transcription(task, robot, effort)
     x0 = initial_guess(task, robot, effort, tr)

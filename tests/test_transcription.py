@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fictload.planner import build_model, effort_limits, fit_control_points, measure_violations
-from fictload.task import task_from_dict
+from fictload.planner import effort_limits, fit_control_points, measure_violations
+from fictload.task import task_from_dict, task_models
 from fictload.transcription import Transcription
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -40,7 +40,7 @@ VARIANTS = {
 
 def transcription(variant: str) -> Transcription:
     task = task_from_dict({**BASE, **VARIANTS[variant]}, ROOT)
-    robot, _ = build_model(task)
+    robot, _ = task_models(task)
     return Transcription(task, robot, effort_limits(task, robot))
 
 

@@ -16,12 +16,12 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
-from fictload.bundled import example_robots_dir
 from fictload.constraints import COMPONENT_INDEX, ConstraintLoadSolver
 from fictload.exceptions import ConversionError, ExtensionError, ModelError
 from fictload.fictitious import FictitiousRequest
+from fictload.loading import example_robots_dir, load_models
 from fictload.loads import ExternalLoad
-from fictload.model import load_model, model_from_urdf
+from fictload.model import model_from_urdf
 from fictload.urdf_fictitious import (
     add_fictitious,
     add_fictitious_file,
@@ -376,7 +376,7 @@ def test_verifier_passes_on_human_torso_and_right_arm() -> None:
 
 def test_reduce_model_works_on_dh_table_models() -> None:
     table = Path(__file__).resolve().parents[1] / "fictload" / "models" / "planar3r.yaml"
-    full = load_model(table, [FictitiousRequest("j3", ("fx", "fy"), "child")])
+    full, _ = load_models(table, [FictitiousRequest("j3", ("fx", "fy"), "child")])
     reduced = reduce_model(full, ["j1"], reference={"j1": 0.3})
     assert reduced.table is None
     assert [reduced.names[i] for i in reduced.real_indices] == ["j2", "j3"]

@@ -1,0 +1,96 @@
+"""One loader for every model source: DH table files, URDF files, example-robot-data.
+
+:func:`load_models` returns the pair every consumer needs: the model *with* the requested
+fictitious joints (what the planner optimises) and the *original* model (the oracle:
+same bodies, no inserted joints, the same reporting frames). It is the only place that
+decides between a DH table and a URDF, applies ``lock`` / ``keep`` and sets gravity.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from .dh import load_table
+from .exceptions import ModelError
+from .fictitious import FictitiousRequest
+from .model import RobotModel, model_from_table
+
+__all__ = ["EXAMPLE_ROBOT_DATA", "example_robots_dir", "load_models", "resolve_source"]
+
+EXAMPLE_ROBOT_DATA = "example-robot-data:"
+"""Prefix naming a file under example-robot-data's ``robots`` folder."""
+
+
+def example_robots_dir() -> Path:
+    """The robots folder of example-robot-data 6.x (URDFs only, under cmeel.prefix/share).
+
+    Raises:
+        FileNotFoundError: The package is not installed.
+    """
+    candidates = [Path(pin.__file__).parents[4]] + [Path(p) / "cmeel.prefix"
+                                                    for p in sys.path]
+    for prefix in candidates:
+        robots = prefix / "share" / "example-robot-data" / "robots"
+        if robots.is_dir():
+            return robots
+    raise FileNotFoundError("example-robot-data URDFs not found (pip install example-robot-data)")
+
+
+def resolve_source(source: str | os.PathLike) -> Path:
+    """A model path, with ``example-robot-data:<relative path>`` resolved.
+
+    Raises:
+        FileNotFoundError: example-robot-data is named but not installed.
+    """
+    text = os.fspath(source)
+    if text.startswith(EXAMPLE_ROBOT_DATA):
+        return example_robots_dir() / text[len(EXAMPLE_ROBOT_DATA):]
+    return Path(text)
+
+
+def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousRequest] = (), *,
+                lock: Sequence[str] = (), keep: Sequence[str] = (),
+                gravity: Sequence[float] | None = None,
+                strict: bool = False) -> tuple[RobotModel, RobotModel]:
+    """The extended and the original model of a DH table or URDF file.
+
+    Args:
+        source: A DH table (``.yaml``, ``.yml``, ``.json``), a ``.urdf`` file, or
+            ``example-robot-data:<path under robots/>``.
+        fictitious: Fictitious-joint requests; none gives two equal models.
+        lock: URDF only: real joints to lock at 0 (become fixed joints).
+        keep: URDF only: alternatively, the real joints to keep; all others locked.
+        gravity: Gravity [m/s^2], shape (3,); ``None`` keeps the table's (URDF: -9.81 z).
+        strict: DH tables only: reject inertias that break the triangle inequality.
+
+    Returns:
+        ``(extended, original)``. For a URDF the original has the requests' reporting
+        frames (``sites``) so that its ``data.f`` wrenches can be read in the same frames.
+
+    Raises:
+        TableError, ConversionError, ExtensionError: The file or a request is invalid.
+        ModelError: ``lock`` / ``keep`` on a DH table, or an unknown joint in them.
+    """
+    path = resolve_source(source)
+    requests = list(fictitious)
+    if path.suffix.lower() == ".urdf":
+        from .urdf_fictitious import model_with_fictitious, model_with_sites
+
+        reduce = {"lock": list(lock), "keep": list(keep) or None}
+        models = (model_with_fictitious(path, requests, **reduce),
+                  model_with_sites(path, requests, **reduce))
+    else:
+        if lock or keep:
+            raise ModelError(f"{path}: only URDF models can be reduced with lock/keep")
+        table = load_table(path, strict=strict)
+        models = (model_from_table(table, requests), model_from_table(table))
+    if gravity is not None:
+        for robot in models:
+            robot.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
+    return models
