@@ -13,14 +13,10 @@ from pathlib import Path
 
 from . import __version__
 from .dh import DHTable, dump_table, load_table
-from .exceptions import FictloadError
+from .exceptions import FictloadError, UsageError
 from .fictitious import FictitiousRequest, extend, parse_request
 from .files import write_text_atomic
 from .report import format_dh_table, format_limits, format_mapping
-
-
-class UsageError(FictloadError):
-    """Bad command-line usage that argparse cannot detect."""
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -88,25 +84,23 @@ def _progress(args: argparse.Namespace):
 
 def cmd_verify(args: argparse.Namespace) -> int:
     from .dh import read_structured_file
-    from .model import model_from_table
-    from .planner import build_model
-    from .task import load_task
+    from .loading import load_models
+    from .task import load_task, task_models
     from .verify import Verifier, sine_motion
 
     path = Path(args.file)
     data = read_structured_file(path) if path.suffix.lower() != ".urdf" else None
     if isinstance(data, dict) and "joints" in data:
-        table = load_table(path, strict=args.strict)
         requests = _requests(args.fictitious)
         if not requests:
             raise UsageError("verify MODEL needs --fictitious (or give a task file)")
-        extended, original = model_from_table(table, requests), model_from_table(table)
+        extended, original = load_models(path, requests, strict=args.strict)
         loads, duration, motion = (), args.duration, None
     else:
         task = load_task(path)
         if args.fictitious:
             raise UsageError("--fictitious comes from the task file; edit its 'fictitious'")
-        extended, original = build_model(task)
+        extended, original = task_models(task)
         if not extended.fictitious:
             raise UsageError(f"{path}: the task has no fictitious joints to verify")
         loads, duration, motion = task.loads, task.duration, None
@@ -172,11 +166,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .planner import analyse, build_model, check_task, effort_limits
-    from .task import load_task
+    from .planner import analyse, check_task, effort_limits
+    from .task import load_task, task_models
 
     task = load_task(args.task)
-    robot, _ = build_model(task)
+    robot, _ = task_models(task)
     check_task(task, robot)
     diagnosis = analyse(task, robot, effort_limits(task, robot), _progress(args))
     print(diagnosis.message())

@@ -60,3 +60,11 @@ class TaskError(FictloadError):
 
 class SolverError(FictloadError):
     """A numerical solver failed in a way that is not a property of the problem."""
+
+
+class UsageError(FictloadError):
+    """Bad command-line usage that argparse cannot detect."""
+
+
+class SweepError(FictloadError):
+    """A sweep cannot run: bad output folder, unreachable scheduler, bad options."""

@@ -55,7 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .exceptions import FictloadError, TableError, TaskError
+from .exceptions import FictloadError, SweepError, TableError, TaskError
 from .files import write_text_atomic
 
 SUMMARY_HELP = (
@@ -70,10 +70,6 @@ COMBINE = ("product", "zip")
 _FORCES = ("fx", "fy", "fz")
 _MOMENTS = ("mx", "my", "mz")
 _PLOT_LOCK = threading.Lock()  # pyplot is not thread-safe (Dask workers with threads)
-
-
-class SweepError(FictloadError):
-    """A sweep cannot run: bad output folder, unreachable scheduler, bad options."""
 
 
 # ------------------------------------------------------------------ --set parsing
@@ -427,8 +423,8 @@ def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base:
     Raises:
         TaskError: One line naming the case, its values and the field.
     """
-    from .planner import build_model, check_task, effort_limits
-    from .task import task_from_dict
+    from .planner import check_task, effort_limits
+    from .task import task_from_dict, task_models
 
     models: dict[tuple[Any, ...], Any] = {}
     for index, (values, mapping) in enumerate(cases):
@@ -436,7 +432,7 @@ def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base:
             task = task_from_dict(mapping, base, source)
             key = (task.model, task.fictitious, task.lock)
             if key not in models:
-                models[key] = build_model(task)[0]
+                models[key] = task_models(task)[0]
             check_task(task, models[key])
             effort_limits(task, models[key])
         except FictloadError as exc:

@@ -26,11 +26,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from fictload import DHJoint, DHTable, ExternalLoad, InverseDynamics, model_from_table
 from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
-from fictload.dh import DHJoint, DHTable
-from fictload.dynamics import InverseDynamics
-from fictload.loads import ExternalLoad
-from fictload.model import model_from_table
 
 SAMPLES = 41
 

@@ -19,11 +19,7 @@ import statistics
 import tempfile
 from pathlib import Path
 
-from fictload.bundled import planar_chain
-from fictload.dh import save_table
-from fictload.exceptions import FictloadError
-from fictload.planner import plan
-from fictload.task import load_task
+from fictload import FictloadError, load_task, plan, planar_chain, save_table
 
 TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 PAPER = [("3R 1 N", "planar3r_pull_1N.yaml"), ("3R 1 N + fict", "planar3r_pull_1N_fict.yaml"),

@@ -10,14 +10,10 @@ from pathlib import Path
 
 import pinocchio as pin
 
+from fictload import ExternalLoad, Verifier, extend, model_from_table, sine_motion, write_urdf
 from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
-from fictload.fictitious import extend
-from fictload.loads import ExternalLoad
-from fictload.model import model_from_table
 from fictload.paper import reproduce_3r, reproduce_human, summary_table
 from fictload.report import format_dh_table, format_mapping
-from fictload.urdf import write_urdf
-from fictload.verify import Verifier, sine_motion
 
 
 def say(line: str) -> None:

@@ -5,8 +5,7 @@ Usage: .venv/bin/python scripts/make_human.py
 
 from pathlib import Path
 
-from fictload.dh import save_table
-from fictload.human import human_table
+from fictload import human_table, save_table
 
 OUT = Path(__file__).resolve().parent.parent / "fictload" / "models" / "human21.yaml"
 

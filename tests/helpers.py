@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from fictload.dh import DHJoint, DHTable
+from fictload import DHJoint, DHTable
 
 PLANAR3R = Path(__file__).resolve().parents[1] / "fictload" / "models" / "planar3r.yaml"
 

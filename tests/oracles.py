@@ -16,7 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fictload.dh import DHTable
+from fictload import DHTable
 
 
 def dh_matrix_standard(theta: float, d: float, a: float, alpha: float) -> np.ndarray:

@@ -8,8 +8,8 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
+from fictload import load_table
 from fictload.cli import main
-from fictload.dh import load_table
 
 MODEL = str(Path(__file__).resolve().parent.parent / "fictload" / "models" / "planar3r.yaml")
 

@@ -7,12 +7,14 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from strategies import dh_tables, requests_for
 
+from fictload import (
+    ConstraintLoadSolver,
+    ExtensionError,
+    ExternalLoad,
+    FictitiousRequest,
+    model_from_table,
+)
 from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
-from fictload.constraints import ConstraintLoadSolver
-from fictload.exceptions import ExtensionError
-from fictload.fictitious import FictitiousRequest
-from fictload.loads import ExternalLoad
-from fictload.model import model_from_table
 from fictload.verify import Verifier, embed, sine_motion
 
 SETTINGS = settings(max_examples=25, deadline=None,

@@ -18,6 +18,7 @@ from oracles import dh_matrix_modified, dh_matrix_standard, hand_frames
 from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, poses
 
+from fictload import FictloadError, TableError
 from fictload.dh import (
     DHTable,
     InertiaWarning,
@@ -26,7 +27,6 @@ from fictload.dh import (
     save_table,
     table_from_dict,
 )
-from fictload.exceptions import FictloadError, TableError
 
 # --------------------------------------------------------------------------------------
 # Loading

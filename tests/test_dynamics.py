@@ -15,8 +15,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fictload.dynamics import InverseDynamics
-from fictload.joint_terms import JointTerms
+from fictload import InverseDynamics, JointTerms
 from fictload.loading import example_robots_dir
 from fictload.loads import ExternalLoad, resolve_loads
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from helpers import table_differences
 
+from fictload import ExternalLoad, StaticAnalysis, load_task, model_from_table
 from fictload.dh import InertiaWarning, load_table, table_from_dict, table_to_dict
 from fictload.fictitious import FictitiousRequest, extend, reporting_frame
 from fictload.human import (
@@ -20,10 +21,6 @@ from fictload.human import (
     PAPER_FOREARM_LENGTH,
     human_table,
 )
-from fictload.loads import ExternalLoad
-from fictload.model import model_from_table
-from fictload.statics import StaticAnalysis
-from fictload.task import load_task
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "human21.yaml"

@@ -13,9 +13,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fictload import planner
-from fictload.constraints import ConstraintLoadSolver
-from fictload.statics import StaticAnalysis
+from fictload import ConstraintLoadSolver, StaticAnalysis, planner
 from fictload.task import load_task, task_models
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,11 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fictload.bundled import bundled_table
-from fictload.model import model_from_table
-from fictload.outputs import write_outputs
-from fictload.planner import plan
-from fictload.task import load_task
+from fictload import bundled_table, load_task, model_from_table, plan, write_outputs
 from fictload.transcription import ancestry, point_hessian
 
 TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
@@ -117,8 +113,7 @@ def test_constraint_load_limit_lowers_the_peak_at_an_energy_cost(pull_1n):
 def test_kinematic_projection_lands_on_the_point_near_the_start():
     """StaticAnalysis.project (the IK rescue for long chains) puts the tip on the target
     and moves the posture little."""
-    from fictload.bundled import planar_chain
-    from fictload.statics import StaticAnalysis
+    from fictload import StaticAnalysis, planar_chain
 
     robot = model_from_table(planar_chain(12))
     statics = StaticAnalysis(robot, (), "j12_link", np.zeros(3), np.full(robot.nv, np.inf))
@@ -134,9 +129,7 @@ def test_kinematic_projection_lands_on_the_point_near_the_start():
 def test_successive_corrections_let_a_redundant_chain_converge(tmp_path):
     """Planar 5R (2 redundant joints, 1 mm path): with up to 8 second-order corrections per
     step the SQP converges in fewer iterations than with one, to the SLSQP optimum."""
-    from fictload.bundled import planar_chain
-    from fictload.dh import save_table
-    from fictload.sqp import SQPOptions, solve_slsqp, solve_sqp
+    from fictload import SQPOptions, planar_chain, save_table, solve_slsqp, solve_sqp
 
     save_table(planar_chain(5), tmp_path / "planar5r.yaml")
     problem, x0 = scaled_problem(small("planar3r_pull_1N.yaml", model=tmp_path / "planar5r.yaml",
@@ -153,7 +146,7 @@ def test_reduced_newton_floor_relative_to_gauss_newton_converges_fast():
     """3R 1 N: the exact reduced Hessian with its curvature floored at 0.1 of Gauss-Newton's
     converges in a few iterations; with a near-absolute floor the steps along directions of
     small exact curvature are cut and the SQP crawls (185 iterations measured)."""
-    from fictload.sqp import SQPOptions, solve_sqp
+    from fictload import SQPOptions, solve_sqp
 
     problem, x0 = scaled_problem(small("planar3r_pull_1N.yaml"))
     relative = solve_sqp(problem, x0, SQPOptions(hessian="gauss_newton", newton_floor=0.1))

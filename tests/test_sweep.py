@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 import yaml
 
-from fictload.exceptions import TaskError
+from fictload import TaskError
 from fictload.sweep import (
     SweepParameter,
     add_sweep_parser,

@@ -5,9 +5,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from fictload import TaskError, load_task
 from fictload.cli import main
-from fictload.exceptions import TaskError
-from fictload.task import load_task
 
 ROOT = Path(__file__).resolve().parent.parent
 TASK = ROOT / "fictload" / "tasks" / "planar3r_pull_1N.yaml"

@@ -19,10 +19,17 @@ from oracles import newton_euler, newton_euler_wrenches, planar_gravity, wrench_
 from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, requests_for
 
-from fictload.dh import DHJoint, DHTable, load_table
-from fictload.exceptions import ConversionError, ExtensionError
-from fictload.fictitious import FictitiousRequest, extend, parse_request
-from fictload.model import model_from_table
+from fictload import (
+    ConversionError,
+    DHJoint,
+    DHTable,
+    ExtensionError,
+    FictitiousRequest,
+    extend,
+    load_table,
+    model_from_table,
+    parse_request,
+)
 from fictload.urdf import UNLIMITED, table_to_urdf_string, write_urdf
 
 _AXIS = {"x": 0, "y": 1, "z": 2}

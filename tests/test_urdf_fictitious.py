@@ -16,12 +16,16 @@ import pinocchio as pin
 import pytest
 import yourdfpy
 
+from fictload import (
+    ConversionError,
+    ExtensionError,
+    ExternalLoad,
+    FictitiousRequest,
+    ModelError,
+    model_from_urdf,
+)
 from fictload.constraints import COMPONENT_INDEX, ConstraintLoadSolver
-from fictload.exceptions import ConversionError, ExtensionError, ModelError
-from fictload.fictitious import FictitiousRequest
 from fictload.loading import example_robots_dir, load_models
-from fictload.loads import ExternalLoad
-from fictload.model import model_from_urdf
 from fictload.urdf_fictitious import (
     add_fictitious,
     add_fictitious_file,
