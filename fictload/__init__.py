@@ -52,39 +52,33 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-_EXPORTS: dict[str, str] = {
-    # robot
-    "DHJoint": "dh", "DHTable": "dh", "load_table": "dh", "save_table": "dh",
-    "table_from_dict": "dh",
-    "FictitiousRequest": "fictitious", "parse_request": "fictitious", "extend": "fictitious",
-    "table_to_urdf_string": "urdf", "write_urdf": "urdf",
-    "add_fictitious_file": "urdf_fictitious", "model_with_fictitious": "urdf_fictitious",
-    "RobotModel": "model", "ConstraintSite": "model", "model_from_table": "model",
-    "model_from_urdf": "model",
-    "JointTerms": "joint_terms",
-    "load_models": "loading",
-    "bundled_table": "bundled", "model_path": "bundled", "planar_chain": "bundled",
-    "human_table": "human",
-    # mechanics
-    "ExternalLoad": "loads", "InverseDynamics": "dynamics",
-    "ConstraintLoadSolver": "constraints", "JointLoads": "constraints",
-    "StaticAnalysis": "statics",
-    "Verifier": "verify", "Check": "verify", "sine_motion": "verify",
-    # planning
-    "Task": "task", "load_task": "task", "task_from_dict": "task",
-    "plan": "planner", "PlanResult": "planner",
-    "BSplineBasis": "bspline", "write_outputs": "outputs",
-    # solvers
-    "NLPProblem": "sqp", "SQPOptions": "sqp", "SQPResult": "sqp", "solve_sqp": "sqp",
-    "solve_slsqp": "sqp",
-    # applications
-    "run_sweep": "sweep", "expand_cases": "sweep",
-    # errors
-    "FictloadError": "exceptions", "TableError": "exceptions",
-    "ExtensionError": "exceptions", "ConversionError": "exceptions",
-    "ModelError": "exceptions", "TaskError": "exceptions", "SolverError": "exceptions",
-    "UsageError": "exceptions", "SweepError": "exceptions",
+_MODULES: dict[str, tuple[str, ...]] = {
+    "robot.dh": ("DHJoint", "DHTable", "load_table", "save_table", "table_from_dict"),
+    "robot.fictitious": ("FictitiousRequest", "parse_request", "extend"),
+    "robot.urdf": ("table_to_urdf_string", "write_urdf"),
+    "robot.urdf_fictitious": ("add_fictitious_file", "model_with_fictitious"),
+    "robot.model": ("RobotModel", "ConstraintSite", "model_from_table", "model_from_urdf"),
+    "robot.joint_terms": ("JointTerms",),
+    "robot.loading": ("load_models",),
+    "models.bundled": ("bundled_table", "model_path", "planar_chain"),
+    "models.human": ("human_table",),
+    "mechanics.loads": ("ExternalLoad",),
+    "mechanics.dynamics": ("InverseDynamics",),
+    "mechanics.constraints": ("ConstraintLoadSolver", "JointLoads"),
+    "mechanics.statics": ("StaticAnalysis",),
+    "mechanics.verify": ("Verifier", "Check", "sine_motion"),
+    "planning.task": ("Task", "load_task", "task_from_dict"),
+    "planning.planner": ("plan", "PlanResult"),
+    "planning.bspline": ("BSplineBasis",),
+    "planning.outputs": ("write_outputs",),
+    "solvers.sqp": ("NLPProblem", "SQPOptions", "SQPResult", "solve_sqp", "solve_slsqp"),
+    "sweep": ("run_sweep", "expand_cases"),
+    "exceptions": (
+        "FictloadError", "TableError", "ExtensionError", "ConversionError", "ModelError",
+        "TaskError", "SolverError", "UsageError", "SweepError",
+    ),
 }
+_EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
 
 __all__ = [
     "BSplineBasis",
@@ -159,11 +153,6 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
-    from .bspline import BSplineBasis
-    from .bundled import bundled_table, model_path, planar_chain
-    from .constraints import ConstraintLoadSolver, JointLoads
-    from .dh import DHJoint, DHTable, load_table, save_table, table_from_dict
-    from .dynamics import InverseDynamics
     from .exceptions import (
         ConversionError,
         ExtensionError,
@@ -175,18 +164,23 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
         TaskError,
         UsageError,
     )
-    from .fictitious import FictitiousRequest, extend, parse_request
-    from .human import human_table
-    from .joint_terms import JointTerms
-    from .loading import load_models
-    from .loads import ExternalLoad
-    from .model import ConstraintSite, RobotModel, model_from_table, model_from_urdf
-    from .outputs import write_outputs
-    from .planner import PlanResult, plan
-    from .sqp import NLPProblem, SQPOptions, SQPResult, solve_slsqp, solve_sqp
-    from .statics import StaticAnalysis
+    from .mechanics.constraints import ConstraintLoadSolver, JointLoads
+    from .mechanics.dynamics import InverseDynamics
+    from .mechanics.loads import ExternalLoad
+    from .mechanics.statics import StaticAnalysis
+    from .mechanics.verify import Check, Verifier, sine_motion
+    from .models.bundled import bundled_table, model_path, planar_chain
+    from .models.human import human_table
+    from .planning.bspline import BSplineBasis
+    from .planning.outputs import write_outputs
+    from .planning.planner import PlanResult, plan
+    from .planning.task import Task, load_task, task_from_dict
+    from .robot.dh import DHJoint, DHTable, load_table, save_table, table_from_dict
+    from .robot.fictitious import FictitiousRequest, extend, parse_request
+    from .robot.joint_terms import JointTerms
+    from .robot.loading import load_models
+    from .robot.model import ConstraintSite, RobotModel, model_from_table, model_from_urdf
+    from .robot.urdf import table_to_urdf_string, write_urdf
+    from .robot.urdf_fictitious import add_fictitious_file, model_with_fictitious
+    from .solvers.sqp import NLPProblem, SQPOptions, SQPResult, solve_slsqp, solve_sqp
     from .sweep import expand_cases, run_sweep
-    from .task import Task, load_task, task_from_dict
-    from .urdf import table_to_urdf_string, write_urdf
-    from .urdf_fictitious import add_fictitious_file, model_with_fictitious
-    from .verify import Check, Verifier, sine_motion

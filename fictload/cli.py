@@ -12,11 +12,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
-from .dh import DHTable, dump_table, load_table
 from .exceptions import FictloadError, UsageError
-from .fictitious import FictitiousRequest, extend, parse_request
 from .files import write_text_atomic
-from .report import format_dh_table, format_limits, format_mapping
+from .robot.dh import DHTable, dump_table, load_table
+from .robot.fictitious import FictitiousRequest, extend, parse_request
+from .robot.report import format_dh_table, format_limits, format_mapping
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -69,7 +69,7 @@ def cmd_dh2urdf(args: argparse.Namespace) -> int:
     if requests:
         table = extend(table, requests)
     # Built into a Pinocchio model before writing: a file that does not load is never left.
-    from .model import model_from_table
+    from .robot.model import model_from_table
 
     write_atomic(Path(args.output), model_from_table(table).urdf)
     print(f"wrote {args.output} ({table.dof} joints, {len(table.fictitious_joints)} fictitious)")
@@ -83,10 +83,10 @@ def _progress(args: argparse.Namespace):
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    from .dh import read_structured_file
-    from .loading import load_models
-    from .task import load_task, task_models
-    from .verify import Verifier, sine_motion
+    from .mechanics.verify import Verifier, sine_motion
+    from .planning.task import load_task, task_models
+    from .robot.dh import read_structured_file
+    from .robot.loading import load_models
 
     path = Path(args.file)
     data = read_structured_file(path) if path.suffix.lower() != ".urdf" else None
@@ -124,7 +124,7 @@ def _planned_motion(outdir: Path, extended, original):
 
     import numpy as np
 
-    from .bspline import BSplineBasis
+    from .planning.bspline import BSplineBasis
 
     summary = outdir / "summary.json"
     try:
@@ -147,9 +147,9 @@ def _planned_motion(outdir: Path, extended, original):
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
-    from .outputs import write_outputs
-    from .planner import plan
-    from .task import load_task
+    from .planning.outputs import write_outputs
+    from .planning.planner import plan
+    from .planning.task import load_task
 
     task = load_task(args.task)
     outdir = Path(args.output)
@@ -166,8 +166,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .planner import analyse, check_task, effort_limits
-    from .task import load_task, task_models
+    from .planning.planner import analyse, check_task, effort_limits
+    from .planning.task import load_task, task_models
 
     task = load_task(args.task)
     robot, _ = task_models(task)
@@ -178,7 +178,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 
 def cmd_add_fictitious(args: argparse.Namespace) -> int:
-    from .urdf_fictitious import add_fictitious_file
+    from .robot.urdf_fictitious import add_fictitious_file
 
     requests = _requests(args.fictitious)
     if not requests:

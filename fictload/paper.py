@@ -17,11 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .loads import ExternalLoad
-from .outputs import write_outputs
-from .planner import PlanResult, analyse, effort_limits, plan
-from .task import Task, load_task, task_models
-from .verify import Check, Verifier
+from .mechanics.loads import ExternalLoad
+from .mechanics.verify import Check, Verifier
+from .planning.outputs import write_outputs
+from .planning.planner import PlanResult, analyse, effort_limits, plan
+from .planning.task import Task, load_task, task_models
 
 TASKS = Path(__file__).parent / "tasks"
 CASES = (
@@ -215,7 +215,7 @@ def reproduce_human(outdir: str | Path, solver: str | None = None, max_iter: int
                     progress: Callable[[str], None] | None = None) -> HumanReproduction:
     """Plan the lever pull with metabolic and with energy cost; write files, figures and the
     Table-4-like elbow report (constraint loads at t = 0 split by source)."""
-    from .plots import plot_constraint_component, plot_stick_figure
+    from .planning.plots import plot_constraint_component, plot_stick_figure
 
     outdir = Path(outdir)
     cases, tables = [], {}

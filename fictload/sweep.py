@@ -334,9 +334,9 @@ def run_case(index: int, mapping: Mapping[str, Any], base: str, outdir: str,
                            "margin": None, "error": ""}
     folder = Path(outdir)
     try:
-        from .outputs import report_times, write_outputs
-        from .planner import plan
-        from .task import task_from_dict
+        from .planning.outputs import report_times, write_outputs
+        from .planning.planner import plan
+        from .planning.task import task_from_dict
 
         task = task_from_dict(mapping, Path(base), str(options.get("source", "<task>")))
         result = plan(task, progress=None, check_first=bool(options.get("check_first", True)),
@@ -423,8 +423,8 @@ def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base:
     Raises:
         TaskError: One line naming the case, its values and the field.
     """
-    from .planner import check_task, effort_limits
-    from .task import task_from_dict, task_models
+    from .planning.planner import check_task, effort_limits
+    from .planning.task import task_from_dict, task_models
 
     models: dict[tuple[Any, ...], Any] = {}
     for index, (values, mapping) in enumerate(cases):
@@ -522,7 +522,7 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         TaskError: Bad --set or an invalid case (nothing is run).
         SweepError: Bad output folder or scheduler.
     """
-    from .dh import read_structured_file
+    from .robot.dh import read_structured_file
 
     task_path = Path(task_path)
     try:

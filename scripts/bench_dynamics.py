@@ -1,4 +1,4 @@
-"""Benchmark of fictload.dynamics: time per sample of torques and exact derivatives.
+"""Benchmark of fictload.mechanics.dynamics: time per sample of torques and exact derivatives.
 
 Cases, all on one batch of 41 samples, timed round-robin in one run (so that machine load
 affects them alike) and reported as the median over repeats:
@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from fictload import DHJoint, DHTable, ExternalLoad, InverseDynamics, model_from_table
-from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
+from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
 
 SAMPLES = 41
 

@@ -11,9 +11,9 @@ from pathlib import Path
 import pinocchio as pin
 
 from fictload import ExternalLoad, Verifier, extend, model_from_table, sine_motion, write_urdf
-from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
+from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
 from fictload.paper import reproduce_3r, reproduce_human, summary_table
-from fictload.report import format_dh_table, format_mapping
+from fictload.robot.report import format_dh_table, format_mapping
 
 
 def say(line: str) -> None:

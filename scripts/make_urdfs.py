@@ -5,7 +5,7 @@ Usage: .venv/bin/python scripts/make_urdfs.py
 
 from pathlib import Path
 
-from fictload.bundled import bundled_urdf_texts
+from fictload.models.bundled import bundled_urdf_texts
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

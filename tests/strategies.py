@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, settings
 from hypothesis import strategies as st
 
 from fictload import FictitiousRequest
-from fictload.dh import COMPONENTS, DHJoint, DHTable, rpy_matrix
+from fictload.robot.dh import COMPONENTS, DHJoint, DHTable, rpy_matrix
 
 PROPERTY = settings(max_examples=30, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])

@@ -1,4 +1,4 @@
-"""Tests of fictload.bspline.
+"""Tests of fictload.planning.bspline.
 
 Basis values against an independent recursion and SciPy, derivatives against finite
 differences, B-spline properties, the helpers and quadrature.
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 from scipy.interpolate import BSpline
 
-from fictload.bspline import (
+from fictload.planning.bspline import (
     BSplineBasis,
     flatten_control_points,
     quadrature_weights,

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fictload.bundled import BUNDLED_URDFS, bundled_table, bundled_urdf_texts
+from fictload.models.bundled import BUNDLED_URDFS, bundled_table, bundled_urdf_texts
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 

@@ -14,8 +14,8 @@ from fictload import (
     FictitiousRequest,
     model_from_table,
 )
-from fictload.bundled import PAPER_3R_FICTITIOUS, bundled_table
-from fictload.verify import Verifier, embed, sine_motion
+from fictload.mechanics.verify import Verifier, embed, sine_motion
+from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
 
 SETTINGS = settings(max_examples=25, deadline=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])

@@ -19,7 +19,7 @@ from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, poses
 
 from fictload import FictloadError, TableError
-from fictload.dh import (
+from fictload.robot.dh import (
     DHTable,
     InertiaWarning,
     dump_table,

@@ -1,4 +1,4 @@
-"""Tests of fictload.loads and fictload.dynamics.
+"""Tests of fictload.mechanics.loads and fictload.mechanics.dynamics.
 
 Oracles are kept independent of the code under test: central finite differences for the
 derivatives, frame Jacobians translated to the application point for the external-load
@@ -16,8 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fictload import InverseDynamics, JointTerms
-from fictload.loading import example_robots_dir
-from fictload.loads import ExternalLoad, resolve_loads
+from fictload.mechanics.loads import ExternalLoad, resolve_loads
+from fictload.robot.loading import example_robots_dir
 
 FD_STEP = 1e-6
 FD_TOLERANCE = 1e-6  # relative, per sample, Frobenius norm

@@ -1,4 +1,4 @@
-"""The 21-DOF human model (fictload.human, fictload/models/human21.yaml) and its lever task."""
+"""The 21-DOF human model (fictload.models.human, models/human21.yaml) and its lever task."""
 
 from __future__ import annotations
 
@@ -11,9 +11,7 @@ import pytest
 from helpers import table_differences
 
 from fictload import ExternalLoad, StaticAnalysis, load_task, model_from_table
-from fictload.dh import InertiaWarning, load_table, table_from_dict, table_to_dict
-from fictload.fictitious import FictitiousRequest, extend, reporting_frame
-from fictload.human import (
+from fictload.models.human import (
     BODY_SEGMENTS,
     DE_LEVA_MALE,
     JOINT_NAMES,
@@ -21,6 +19,8 @@ from fictload.human import (
     PAPER_FOREARM_LENGTH,
     human_table,
 )
+from fictload.robot.dh import InertiaWarning, load_table, table_from_dict, table_to_dict
+from fictload.robot.fictitious import FictitiousRequest, extend, reporting_frame
 
 ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "human21.yaml"

@@ -13,8 +13,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fictload import ConstraintLoadSolver, StaticAnalysis, planner
-from fictload.task import load_task, task_models
+from fictload import ConstraintLoadSolver, StaticAnalysis
+from fictload.planning import planner
+from fictload.planning.task import load_task, task_models
 
 ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "fictload" / "tasks" / "human_urdf_lever_pull.yaml"

@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from fictload import bundled_table, load_task, model_from_table, plan, write_outputs
-from fictload.transcription import ancestry, point_hessian
+from fictload.planning.transcription import ancestry, point_hessian
 
 TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 
@@ -18,12 +18,12 @@ def small(name: str, **changes):
 
 
 def scaled_problem(task):
-    """The task's NLP and initial guess as :func:`fictload.planner.plan` hands them to the
+    """The task's NLP and initial guess as :func:`fictload.planning.planner.plan` hands them to the
     solvers (cost scaled to 1 at the initial guess)."""
-    from fictload.nlp import to_nlp
-    from fictload.planner import effort_limits, initial_guess
-    from fictload.task import task_models
-    from fictload.transcription import Transcription
+    from fictload.planning.nlp import to_nlp
+    from fictload.planning.planner import effort_limits, initial_guess
+    from fictload.planning.task import task_models
+    from fictload.planning.transcription import Transcription
 
     robot, _ = task_models(task)
     effort = effort_limits(task, robot)

@@ -1,11 +1,11 @@
-"""Tests of fictload.qp: ProxSuite's conventions and the exactness of constraint generation."""
+"""Tests of fictload.solvers.qp: ProxSuite's conventions, exactness of constraint generation."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from fictload.qp import DenseQP
+from fictload.solvers.qp import DenseQP
 
 
 def test_proxsuite_multiplier_conventions():
@@ -90,7 +90,7 @@ def test_infeasible_working_set_is_reported_not_solved():
 
 def test_repeatable_to_the_last_bit():
     """The same QP from fresh copies in fresh objects: identical bits (the AVX builds of
-    ProxSuite were not; fictload.qp loads the portable one)."""
+    ProxSuite were not; fictload.solvers.qp loads the portable one)."""
     rng = np.random.default_rng(7)
     data = random_qp(rng, 39, 6, 205)
     answers = set()

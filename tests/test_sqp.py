@@ -1,4 +1,4 @@
-"""Tests of fictload.sqp.
+"""Tests of fictload.solvers.sqp.
 
 Nonlinear programs with known solutions, comparisons with SLSQP and failure modes (the QP
 subproblems and ProxSuite's conventions are tested in test_qp.py).
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-from fictload.bspline import BSplineBasis, quadrature_weights
-from fictload.sqp import (
+from fictload.planning.bspline import BSplineBasis, quadrature_weights
+from fictload.solvers.sqp import (
     IterationInfo,
     NLPProblem,
     SQPOptions,
@@ -441,7 +441,7 @@ def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():
     eigenvalues against Gauss-Newton's, raised to ``newton_floor``; elsewhere it is G."""
     from scipy.linalg import eigh, null_space
 
-    from fictload import sqp
+    from fictload.solvers import sqp
 
     rng = np.random.default_rng(7)
     a = rng.normal(size=(6, 4))

@@ -5,9 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fictload.planner import effort_limits, fit_control_points, measure_violations
-from fictload.task import task_from_dict, task_models
-from fictload.transcription import Transcription
+from fictload.planning.planner import effort_limits, fit_control_points, measure_violations
+from fictload.planning.task import task_from_dict, task_models
+from fictload.planning.transcription import Transcription
 
 ROOT = Path(__file__).resolve().parent.parent
 BASE = {

@@ -30,7 +30,7 @@ from fictload import (
     model_from_table,
     parse_request,
 )
-from fictload.urdf import UNLIMITED, table_to_urdf_string, write_urdf
+from fictload.robot.urdf import UNLIMITED, table_to_urdf_string, write_urdf
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
 

@@ -1,4 +1,4 @@
-"""Tests of fictload.urdf_fictitious: fictitious joints in arbitrary URDFs, and locking.
+"""Tests of fictload.robot.urdf_fictitious: fictitious joints in arbitrary URDFs, and locking.
 
 Oracles are independent of the code under test: the reporting frame J is rebuilt here
 from the original URDF (yourdfpy) with Eigen's two-vector quaternion, external loads are
@@ -24,9 +24,10 @@ from fictload import (
     ModelError,
     model_from_urdf,
 )
-from fictload.constraints import COMPONENT_INDEX, ConstraintLoadSolver
-from fictload.loading import example_robots_dir, load_models
-from fictload.urdf_fictitious import (
+from fictload.mechanics.constraints import COMPONENT_INDEX, ConstraintLoadSolver
+from fictload.mechanics.verify import Verifier, embed, sine_motion
+from fictload.robot.loading import example_robots_dir, load_models
+from fictload.robot.urdf_fictitious import (
     add_fictitious,
     add_fictitious_file,
     axis_alignment,
@@ -35,7 +36,6 @@ from fictload.urdf_fictitious import (
     model_with_sites,
     reduce_model,
 )
-from fictload.verify import Verifier, embed, sine_motion
 
 FIVE = {"revolute": ("fx", "fy", "fz", "mx", "my"), "prismatic": ("fx", "fy", "mx", "my", "mz")}
 TORSO_RIGHT_ARM = (

@@ -1,8 +1,8 @@
 """Optimal dynamic motion planning (the paper's sections 4 and 5.2), end to end.
 
-:func:`plan` takes a :class:`~fictload.task.Task`, builds its model (with fictitious
+:func:`plan` takes a :class:`~fictload.planning.task.Task`, builds its model (with fictitious
 joints if asked), checks static feasibility along the path, builds a load-aware initial
-guess, transcribes the problem (:mod:`fictload.transcription`), solves it with our SQP on
+guess, transcribes the problem (:mod:`fictload.planning.transcription`), solves it with our SQP on
 ProxSuite QPs or with scipy's SLSQP, and evaluates the result: trajectories, torques,
 constraint loads, and the worst violation of every constraint kind.
 
@@ -19,11 +19,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..exceptions import ModelError, TaskError
+from ..mechanics.constraints import ConstraintLoadSolver, JointLoads
+from ..mechanics.statics import Margin, StaticAnalysis
+from ..robot.model import RobotModel
 from .bspline import BSplineBasis
-from .constraints import ConstraintLoadSolver, JointLoads
-from .exceptions import ModelError, TaskError
-from .model import RobotModel
-from .statics import Margin, StaticAnalysis
 from .task import Task, load_task, task_models
 from .transcription import Transcription
 
@@ -114,7 +114,7 @@ class PlanResult:
 
     def torques(self, times: np.ndarray) -> np.ndarray:
         """Actuator torques (fictitious: constraint loads) at ``times``, (N, nv)."""
-        from .dynamics import InverseDynamics
+        from ..mechanics.dynamics import InverseDynamics
 
         dyn = InverseDynamics(self.robot.model, self.task.loads, self.robot.joint_terms)
         return dyn.torques(*self.motion(times))

@@ -30,8 +30,8 @@ import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
 
-from fictload.joint_terms import JointTerms
-from fictload.loads import ExternalLoad, ResolvedLoad, resolve_loads
+from fictload.mechanics.loads import ExternalLoad, ResolvedLoad, resolve_loads
+from fictload.robot.joint_terms import JointTerms
 
 __all__ = [
     "InverseDynamics",
@@ -135,7 +135,7 @@ class InverseDynamics:
 
     Args:
         model: The Pinocchio model. Its ``gravity`` is read at every call.
-        loads: External loads acting ON the manipulator (see :mod:`fictload.loads`).
+        loads: External loads acting ON the manipulator (see :mod:`fictload.mechanics.loads`).
         joint_terms: Passive joint torques ``T``; ``None`` means ``T = 0``.
 
     Raises:

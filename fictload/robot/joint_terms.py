@@ -1,7 +1,7 @@
 """Passive joint torques T(q, q') of the paper's eq. 7: damping, stiffness, Coulomb.
 
 These are model data (a DH row's ``damping``, ``stiffness``, ``rest``, ``coulomb`` and
-``coulomb_velocity``), so they live with the model; :mod:`fictload.dynamics` evaluates
+``coulomb_velocity``), so they live with the model; :mod:`fictload.mechanics.dynamics` evaluates
 them inside the inverse dynamics.
 """
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..exceptions import ExtensionError
 from .dh import (
     COMPONENTS,
     SIDES,
@@ -49,7 +50,6 @@ from .dh import (
     row_transform,
     trans,
 )
-from .exceptions import ExtensionError
 
 _TOL = 1e-12
 _AXES = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import ModelError
 from .dh import load_table
-from .exceptions import ModelError
 from .fictitious import FictitiousRequest
 from .model import RobotModel, model_from_table
 

@@ -21,9 +21,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import minimize
 
+from ..robot.model import RobotModel
 from .dynamics import InverseDynamics
 from .loads import ExternalLoad
-from .model import RobotModel
 
 
 @dataclass(frozen=True)

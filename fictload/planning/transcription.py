@@ -8,7 +8,7 @@ problem (presolve). The solver's vector is ``x = P[:, free].reshape(-1)``
 
 At the N time samples ``t_k`` (endpoints included): ``q = B0 P``, ``q' = B1 P``,
 ``q'' = B2 P``; torques and their exact derivatives come from
-:class:`~fictload.dynamics.InverseDynamics` and are chained through the basis matrices:
+:class:`~fictload.mechanics.dynamics.InverseDynamics` and are chained through the basis matrices:
 ``d tau_k / d P[c, j] = dtau/dq[:, j] B0[k, c] + dtau/dq'[:, j] B1[k, c] +
 dtau/dq''[:, j] B2[k, c]``.
 
@@ -27,10 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import TaskError
+from ..mechanics.dynamics import InverseDynamics
+from ..robot.model import RobotModel
 from .bspline import BSplineBasis, quadrature_weights
-from .dynamics import InverseDynamics
-from .exceptions import TaskError
-from .model import RobotModel
 from .task import Task
 
 BIG = 1e20  # "no bound" for the solvers (ProxSuite wants finite numbers)
@@ -469,7 +469,7 @@ class Transcription:
         """The Lagrangian Hessian beyond Gauss–Newton, (n, n), for the energy cost.
 
         ``sum_i R_i grad^2 R_i + sum_i z_i grad^2 c_i`` with ``R`` the residuals handed to
-        the solver (:func:`fictload.nlp.to_nlp`: ``sqrt(2)`` times :meth:`residuals`, so
+        the solver (:func:`fictload.planning.nlp.to_nlp`: ``sqrt(2)`` times :meth:`residuals`, so
         the first sum is ``2 sum r grad^2 r``) and ``c`` the rows of :meth:`inequalities`.
         Every row that is a function of the torques enters through
         :meth:`torque_curvature`; path rows through :meth:`constraint_curvature`; the

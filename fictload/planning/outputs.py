@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .files import write_text_atomic
+from ..files import write_text_atomic
 from .planner import PlanResult, effort_limits
 from .transcription import maintenance_heat, smooth_abs
 

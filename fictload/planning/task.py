@@ -4,7 +4,7 @@ A task names a model (DH table or URDF), optional fictitious joints, the duratio
 time samples, the B-spline, the cost, the end-effector path and tolerance, external
 loads and torque limits. :func:`load_task` validates it and raises
 :class:`~fictload.exceptions.TaskError` naming the file and the field; links and joints
-are checked against the model in :mod:`fictload.planner`.
+are checked against the model in :mod:`fictload.planning.planner`.
 
 Paths in the task file are relative to the task file.
 """
@@ -19,12 +19,12 @@ from typing import Any
 
 import numpy as np
 
-from .dh import _did_you_mean, read_structured_file
-from .exceptions import ExtensionError, TableError, TaskError
-from .fictitious import FictitiousRequest, request_from_dict
-from .loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
-from .loads import ExternalLoad
-from .model import RobotModel
+from ..exceptions import ExtensionError, TableError, TaskError
+from ..mechanics.loads import ExternalLoad
+from ..robot.dh import _did_you_mean, read_structured_file
+from ..robot.fictitious import FictitiousRequest, request_from_dict
+from ..robot.loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
+from ..robot.model import RobotModel
 
 TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
@@ -465,7 +465,7 @@ def load_task(path: str | Path) -> Task:
 
 def task_models(task: Task) -> tuple[RobotModel, RobotModel]:
     """(model with the task's fictitious joints, model without) for a task, with the
-    task's gravity if it sets one (see :func:`fictload.loading.load_models`)."""
+    task's gravity if it sets one (see :func:`fictload.robot.loading.load_models`)."""
     if (task.lock or task.keep) and task.model.suffix.lower() != ".urdf":
         raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
     return load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,

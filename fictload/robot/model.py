@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..exceptions import ConversionError, ModelError
 from .dh import DHTable
-from .exceptions import ConversionError, ModelError
 from .fictitious import (
     ConstraintRow,
     FictitiousRequest,

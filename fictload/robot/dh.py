@@ -31,7 +31,7 @@ from typing import Any, Literal
 import numpy as np
 import yaml
 
-from .exceptions import TableError
+from ..exceptions import TableError
 
 Convention = Literal["standard", "modified"]
 JointType = Literal["revolute", "prismatic"]

@@ -1,6 +1,6 @@
 """Fictitious joints inserted into an arbitrary URDF, and model reduction by locking joints.
 
-The DH route (:mod:`fictload.fictitious`) needs a DH table. This module does the same for
+The DH route (:mod:`fictload.robot.fictitious`) needs a DH table. This module does the same for
 any URDF: at a named revolute or prismatic joint it inserts zero-mass *fictitious joints*
 (held at zero displacement) whose generalised forces are the joint's constraint loads, in
 the sign convention of ``DESIGN.md`` (the wrench the parent side exerts on the child side).
@@ -64,10 +64,10 @@ import pinocchio as pin
 import yourdfpy
 from lxml import etree
 
+from ..exceptions import ConversionError, ExtensionError, ModelError
+from ..files import write_text_atomic
 from .dh import COMPONENTS
-from .exceptions import ConversionError, ExtensionError, ModelError
 from .fictitious import ConstraintRow, FictitiousRequest, _check_words, parse_request
-from .files import write_text_atomic
 from .joint_terms import JointTerms
 from .model import ConstraintSite, RobotModel, _joint_arrays
 from .urdf import UNLIMITED
@@ -454,7 +454,7 @@ def add_fictitious(urdf_text_or_robot: URDFSource, requests: Iterable[RequestLik
         urdf_text_or_robot: URDF text (a ``str`` starting with ``<``), a file path
             (``pathlib.Path`` or ``str``), or a ``yourdfpy.URDF`` / ``yourdfpy.Robot``
             (not modified).
-        requests: :class:`~fictload.fictitious.FictitiousRequest` objects or strings
+        requests: :class:`~fictload.robot.fictitious.FictitiousRequest` objects or strings
             ``JOINT[:c1,c2,...[:parent|child]]``; no components means all five
             constraint components.
         source: Name used in error messages (default: the file name or "URDF text").
@@ -480,7 +480,7 @@ def add_fictitious(urdf_text_or_robot: URDFSource, requests: Iterable[RequestLik
 
 def _model(text: str, source: str, sites: Sequence[FictitiousSite],
            with_rows: bool) -> RobotModel:
-    """RobotModel of URDF text (gravity -9.81 z, like :func:`fictload.model.model_from_urdf`)."""
+    """RobotModel of URDF text (gravity -9.81 z, as :func:`~.model.model_from_urdf`)."""
     try:
         model = pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as exc:
@@ -546,10 +546,10 @@ def model_with_sites(path: str | os.PathLike, requests: Iterable[RequestLike],
     """The ORIGINAL model of a URDF file, with the reporting frames of ``requests``.
 
     No joint is inserted; the sites have no rows, so
-    :class:`~fictload.constraints.ConstraintLoadSolver` reports the full wrench in J
+    :class:`~fictload.mechanics.constraints.ConstraintLoadSolver` reports the full wrench in J
     from Pinocchio's ``data.f`` — the independent oracle for
     :func:`model_with_fictitious` (e.g. as ``original`` of
-    :class:`~fictload.verify.Verifier`). Arguments as :func:`model_with_fictitious`.
+    :class:`~fictload.mechanics.verify.Verifier`). Arguments as :func:`model_with_fictitious`.
     """
     return _build(path, requests, False, lock, keep, reference)
 
@@ -656,7 +656,7 @@ def reduce_model(robot: RobotModel, lock: Sequence[str] = (), *,
     """Lock joints of a model at reference values (``pinocchio.buildReducedModel``).
 
     Works on models from URDF files (with or without fictitious joints) and from DH
-    tables (:func:`fictload.model.model_from_table`). Names, limits, efforts, joint
+    tables (:func:`fictload.robot.model.model_from_table`). Names, limits, efforts, joint
     terms, fictitious rows and sites are recomputed for the reduced model's velocity
     indices. The result has no DH table (its rows no longer match the model); its
     ``urdf`` has the locked joints as fixed joints at their reference values.

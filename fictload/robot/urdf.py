@@ -13,7 +13,7 @@ Naming (DESIGN.md):
   ``N_dh`` adds ``Tx(a) Rx(alpha)``; rows inside a fictitious group end at ``N_helper``.
 
 The URDF carries no gravity; the table's gravity is written in a comment and applied to
-the Pinocchio model by :mod:`fictload.model`.
+the Pinocchio model by :mod:`fictload.robot.model`.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import numpy as np
 import yourdfpy
 from lxml import etree
 
+from ..exceptions import ConversionError
 from .dh import DHTable, rot_x, rot_z, row_transform, trans
-from .exceptions import ConversionError
 
 UNLIMITED = 1e9
 """Effort [N m or N] and velocity written when the table gives none: URDF requires both."""

@@ -1,6 +1,6 @@
-"""Hand a :class:`~fictload.transcription.Transcription` to a solver.
+"""Hand a :class:`~fictload.planning.transcription.Transcription` to a solver.
 
-Two back ends solve the same transcription: ``sqp`` (ours, :mod:`fictload.sqp`, ProxSuite
+Two back ends solve the same transcription: ``sqp`` (ours, :mod:`fictload.solvers.sqp`, ProxSuite
 QPs) and ``slsqp`` (scipy's SLSQP, the baseline).
 """
 
@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .sqp import IterationInfo, NLPProblem, SQPOptions, solve_slsqp, solve_sqp
+from ..solvers.sqp import IterationInfo, NLPProblem, SQPOptions, solve_slsqp, solve_sqp
 from .task import SolverOptions
 from .transcription import BIG, Transcription
 
@@ -38,7 +38,7 @@ class Outcome:
 
 
 def to_nlp(tr: Transcription) -> NLPProblem:
-    """The transcription as an :class:`~fictload.sqp.NLPProblem`.
+    """The transcription as an :class:`~fictload.solvers.sqp.NLPProblem`.
 
     The energy cost is a sum of squares (sum r^2 = 0.5 |sqrt(2) r|^2), handed over as a
     residual so the solver can use Gauss–Newton; the metabolic cost as an objective.

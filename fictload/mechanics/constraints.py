@@ -6,7 +6,7 @@ of the constraint load (= -lambda). This module reports, per real joint:
 * the requested components, read from the fictitious joints' torques (the method);
 * the full 6-D wrench in the joint's reporting frame J and in world axes, read from the
   wrench transmitted through the joint's group (Pinocchio's ``data.f``), which on the
-  original model is also the independent oracle of :mod:`fictload.verify`;
+  original model is also the independent oracle of :mod:`fictload.mechanics.verify`;
 * the split by source — gravity, external loads, inertia/velocity — which RNEA's
   linearity makes exact (compare the paper's Table 4).
 
@@ -23,9 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from ..robot.model import ConstraintSite, RobotModel
 from .dynamics import InverseDynamics
 from .loads import ExternalLoad
-from .model import ConstraintSite, RobotModel
 
 COMPONENT_INDEX = {"fx": 0, "fy": 1, "fz": 2, "mx": 3, "my": 4, "mz": 5}
 SOURCES = ("gravity", "external", "inertial")

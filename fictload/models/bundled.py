@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .dh import DHTable, load_table
-from .fictitious import FictitiousRequest
-from .urdf import table_to_urdf_string
+from ..robot.dh import DHTable, load_table
+from ..robot.fictitious import FictitiousRequest
+from ..robot.urdf import table_to_urdf_string
 
-MODELS_DIR = Path(__file__).parent / "models"
+MODELS_DIR = Path(__file__).parent
 
 PAPER_3R_FICTITIOUS = (FictitiousRequest("j3", ("fx", "fy"), "child"),)
 """The paper's Table 2: two prismatic fictitious joints between links 2 and 3, reported in
@@ -30,7 +30,7 @@ def planar_chain(links: int, length: float = 3.0, mass: float = 30.0,
     Total length and mass are shared evenly, so the paper's 3R path stays reachable for
     any N: used to measure how planning time grows with the number of joints.
     """
-    from .dh import DHJoint
+    from ..robot.dh import DHJoint
 
     a, m = length / links, mass / links
     rod = m * a * a / 12.0
@@ -58,7 +58,7 @@ def bundled_table(name: str) -> DHTable:
 
 def bundled_urdf_texts() -> dict[str, str]:
     """The text every file in ``urdf/`` must have (file name -> URDF)."""
-    from .fictitious import extend
+    from ..robot.fictitious import extend
 
     out = {}
     for filename, (model, requests) in BUNDLED_URDFS.items():

@@ -17,7 +17,7 @@ Two ways of giving the components are supported:
   it (a thruster, a tool reaction).
 
 :func:`resolve_loads` looks every load up in a :class:`pinocchio.Model` once, so the
-per-sample loops of :mod:`fictload.dynamics` do no string look-ups.
+per-sample loops of :mod:`fictload.mechanics.dynamics` do no string look-ups.
 """
 
 from __future__ import annotations

@@ -86,8 +86,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dh import DHJoint, DHTable
-from .fictitious import solve_row
+from ..robot.dh import DHJoint, DHTable
+from ..robot.fictitious import solve_row
 
 DE_LEVA_STATURE = 1.741
 """de Leva's (1996) reference stature of the male sample [m]; lengths scale by h / 1.741."""
@@ -475,8 +475,8 @@ def human_table(height: float = 1.75, mass: float = 75.0, *,
             "upright, straight spine, right arm hanging, elbow extended, forearm neutral "
             "(palm to the thigh, thumb forward), wrist straight. Tool = grip point "
             f"{grip:.4g} m distal to the wrist joint centre. Built by "
-            "fictload.human.human_table; see its docstring for joint senses and sources."),
+            "fictload.models.human.human_table; see its docstring for joint senses and sources."),
         source=("; ".join(f"[{key}] {text}" for key, text in REFERENCES.items())
-                + "; joint-centre geometry partly assumed (fictload.human.GEOMETRY); "
+                + "; joint-centre geometry partly assumed (fictload.models.human.GEOMETRY); "
                 "several strengths approximate (see each row)"),
     )

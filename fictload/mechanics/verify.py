@@ -27,10 +27,10 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
+from ..robot.model import RobotModel
 from .constraints import COMPONENT_INDEX, ConstraintLoadSolver
 from .dynamics import InverseDynamics
 from .loads import ExternalLoad
-from .model import RobotModel
 
 MotionFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray]]
 """Motion of the real joints: times (N,) [s] -> q, q', q'' each (N, n)."""

@@ -19,7 +19,7 @@ and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
    ``problem.second_order`` the Gauss-Newton variant switches to the exact Hessian on the
    null space of the active constraints (curvature floored relative to Gauss-Newton's)
    after every step the line search took whole (:meth:`_SQPSolver._newton_hessian`).
-   QPs are solved by :class:`fictload.qp.DenseQP` (ProxSuite on a working set of rows,
+   QPs are solved by :class:`fictload.solvers.qp.DenseQP` (ProxSuite on a working set of rows,
    warm-started; exact).
 2. Elastic mode (after SNOPT): if that QP is not solved (infeasible linearisation, or
    ProxSuite's iteration cap) or its multipliers explode (nearly inconsistent
@@ -232,9 +232,9 @@ class SQPOptions:
             an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
             iterations and 100 s, where 200 let ProxSuite certify infeasibility in 291).
         qp_screening: Solve each QP on a working set of rows (exact; see
-            :mod:`fictload.qp`) instead of all rows.
+            :mod:`fictload.solvers.qp`) instead of all rows.
         qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
-            only (:class:`fictload.qp.DenseQP`).
+            only (:class:`fictload.solvers.qp.DenseQP`).
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
             ill-conditioned planning QPs stalled above it until the iteration cap).
         verbose: Print one progress line per iteration.

@@ -1,0 +1,1 @@
+"""Mechanics on a model: external loads, inverse dynamics, constraint loads, statics, checks."""

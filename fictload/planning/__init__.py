@@ -1,0 +1,1 @@
+"""Optimal motion planning: tasks, B-spline transcription, the planner, its outputs and plots."""

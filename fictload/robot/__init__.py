@@ -1,0 +1,1 @@
+"""Robot models: DH tables, the fictitious-joint extension, DH -> URDF, Pinocchio models."""

@@ -1,0 +1,1 @@
+"""Nonlinear and quadratic programming solvers; they know nothing of robots."""
