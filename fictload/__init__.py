@@ -71,7 +71,9 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "planning.planner": ("plan", "PlanResult"),
     "planning.bspline": ("BSplineBasis",),
     "planning.outputs": ("write_outputs",),
-    "solvers.sqp": ("NLPProblem", "SQPOptions", "SQPResult", "solve_sqp", "solve_slsqp"),
+    "solvers.problem": ("NLPProblem", "SQPOptions", "SQPResult"),
+    "solvers.sqp": ("solve_sqp",),
+    "solvers.slsqp": ("solve_slsqp",),
     "sweep": ("run_sweep", "expand_cases"),
     "exceptions": (
         "FictloadError", "TableError", "ExtensionError", "ConversionError", "ModelError",
@@ -182,5 +184,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .robot.model import ConstraintSite, RobotModel, model_from_table, model_from_urdf
     from .robot.urdf import table_to_urdf_string, write_urdf
     from .robot.urdf_fictitious import add_fictitious_file, model_with_fictitious
-    from .solvers.sqp import NLPProblem, SQPOptions, SQPResult, solve_slsqp, solve_sqp
+    from .solvers.problem import NLPProblem, SQPOptions, SQPResult
+    from .solvers.slsqp import solve_slsqp
+    from .solvers.sqp import solve_sqp
     from .sweep import expand_cases, run_sweep

@@ -13,13 +13,9 @@ import pytest
 from scipy.optimize import least_squares
 
 from fictload.planning.bspline import BSplineBasis, quadrature_weights
-from fictload.solvers.sqp import (
-    IterationInfo,
-    NLPProblem,
-    SQPOptions,
-    solve_slsqp,
-    solve_sqp,
-)
+from fictload.solvers.problem import IterationInfo, NLPProblem, SQPOptions
+from fictload.solvers.slsqp import solve_slsqp
+from fictload.solvers.sqp import solve_sqp
 
 NO_ROWS = (np.zeros(0), np.zeros((0, 2)))
 
@@ -441,6 +437,7 @@ def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():
     eigenvalues against Gauss-Newton's, raised to ``newton_floor``; elsewhere it is G."""
     from scipy.linalg import eigh, null_space
 
+    from fictload.solvers import problem as problems
     from fictload.solvers import sqp
 
     rng = np.random.default_rng(7)
@@ -457,9 +454,9 @@ def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():
     problem = NLPProblem(n=4, residual=residual, constraints=constraints, n_eq=1,
                          second_order=lambda x, y, z: curvature)
     solver = sqp._SQPSolver(problem, SQPOptions(hessian="gauss_newton", newton_floor=0.1))
-    ev = sqp._evaluate(problem, np.full(4, 0.25))
+    ev = problems.evaluate(problem, np.full(4, 0.25))
     gauss_newton = solver._gauss_newton(ev)
-    mult = sqp.Multipliers(np.zeros(1), np.zeros(0), np.zeros(4))
+    mult = problems.Multipliers(np.zeros(1), np.zeros(0), np.zeros(4))
     B = solver._newton_hessian(ev, mult, np.zeros(0, dtype=int), gauss_newton, gauss_newton)
 
     Z = null_space(np.ones((1, 4)))

@@ -6,39 +6,20 @@ QPs) and ``slsqp`` (scipy's SLSQP, the baseline).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..solvers.sqp import IterationInfo, NLPProblem, SQPOptions, solve_slsqp, solve_sqp
+from ..solvers.problem import IterationInfo, NLPProblem, SQPOptions, SQPResult
+from ..solvers.slsqp import solve_slsqp
+from ..solvers.sqp import solve_sqp
 from .task import SolverOptions
 from .transcription import BIG, Transcription
 
 
-@dataclass(frozen=True, eq=False)
-class Outcome:
-    """What a back end returns.
-
-    Attributes:
-        x: Final point, shape (n,).
-        status: ``optimal`` | ``infeasible`` | ``iteration_limit`` | ``error``.
-        message: Solver's word.
-        iterations: Major iterations.
-        wall_time: Solve time [s].
-        history: One record per iteration (cost, violation, step, kkt).
-    """
-
-    x: np.ndarray
-    status: str
-    message: str
-    iterations: int
-    wall_time: float
-    history: list[dict[str, float]] = field(default_factory=list)
-
-
 def to_nlp(tr: Transcription) -> NLPProblem:
-    """The transcription as an :class:`~fictload.solvers.sqp.NLPProblem`.
+    """The transcription as an :class:`~fictload.solvers.problem.NLPProblem`.
 
     The energy cost is a sum of squares (sum r^2 = 0.5 |sqrt(2) r|^2), handed over as a
     residual so the solver can use Gauss–Newton; the metabolic cost as an objective.
@@ -71,8 +52,14 @@ def to_nlp(tr: Transcription) -> NLPProblem:
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                         options: SolverOptions,
-                        progress: Callable[[str], None] | None = None) -> Outcome:
-    """Solve with back end ``name`` (``sqp`` or ``slsqp``) from x0."""
+                        progress: Callable[[str], None] | None = None
+                        ) -> tuple[SQPResult, list[dict[str, float]]]:
+    """Solve with back end ``name`` (``sqp`` or ``slsqp``) from x0.
+
+    Returns:
+        The solver's own result (message prefixed with the back end's name) and one record
+        per iteration (cost, violation, step, kkt, alpha) for the outputs.
+    """
     problem = to_nlp(transcription)
     history: list[dict[str, float]] = []
 
@@ -90,5 +77,4 @@ def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                           feas_tol=options.feasibility, hessian=hessian, callback=callback)
     solve = solve_slsqp if name == "slsqp" else solve_sqp
     result = solve(problem, np.asarray(x0, dtype=float), settings)
-    return Outcome(x=result.x, status=result.status, message=f"{name}: {result.message}",
-                   iterations=result.iterations, wall_time=result.wall_time, history=history)
+    return dataclasses.replace(result, message=f"{name}: {result.message}"), history

@@ -23,6 +23,7 @@ from ..exceptions import ModelError, TaskError
 from ..mechanics.constraints import ConstraintLoadSolver, JointLoads
 from ..mechanics.statics import Margin, StaticAnalysis
 from ..robot.model import RobotModel
+from ..solvers.problem import SQPResult
 from .bspline import BSplineBasis
 from .task import Task, load_task, task_models
 from .transcription import Transcription
@@ -84,6 +85,8 @@ class PlanResult:
         violations: Per constraint kind: max scaled violation, joint and time of the worst.
         diagnosis: Static feasibility analysis.
         history: Per-iteration records of the solver.
+        solution: What the solver returned (point, multipliers, KKT residual, violation),
+            ``None`` when no solve ran.
     """
 
     status: str
@@ -99,6 +102,7 @@ class PlanResult:
     violations: dict[str, dict[str, object]] = field(default_factory=dict)
     diagnosis: Diagnosis | None = None
     history: list[dict[str, float]] = field(default_factory=list)
+    solution: SQPResult | None = None
 
     @property
     def basis(self) -> BSplineBasis:
@@ -316,12 +320,12 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    outcome = solve_transcription(transcription, x0, name, task.solver, progress)
-    P = transcription.control_points(outcome.x)
+    solution, history = solve_transcription(transcription, x0, name, task.solver, progress)
+    P = transcription.control_points(solution.x)
     transcription.cost_scale = 1.0
-    cost = transcription.objective(outcome.x)[0]
-    violations = measure_violations(transcription, outcome.x)
-    status, message = outcome.status, outcome.message
+    cost = transcription.objective(solution.x)[0]
+    violations = measure_violations(transcription, solution.x)
+    status, message = solution.status, solution.message
     worst = max((v["max"] for v in violations.values()), default=0.0)
     if status == "optimal" and worst > 10 * task.solver.feasibility:
         status, message = "infeasible", f"solver stopped with violation {worst:.3g}"
@@ -330,9 +334,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     if status == "infeasible" and diagnosis is not None:
         message = f"{message}; {diagnosis.message()}"
     return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
-                      iterations=outcome.iterations, wall_time=outcome.wall_time,
+                      iterations=solution.iterations, wall_time=solution.wall_time,
                       setup_time=setup, solver=name, control_points=P,
-                      violations=violations, diagnosis=diagnosis, history=outcome.history)
+                      violations=violations, diagnosis=diagnosis, history=history,
+                      solution=solution)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray

@@ -1,14 +1,7 @@
-"""Dense line-search SQP with ProxSuite QP subproblems, plus a SciPy SLSQP baseline.
+"""Dense line-search SQP with ProxSuite QP subproblems (the design's solver).
 
-Problem solved::
-
-    minimise    f(x) = objective(x) + 0.5 * ||residual(x)||^2
-    subject to  c_eq(x) = 0,   l_in <= c_in(x) <= u_in,   lb <= x <= ub.
-
-Either part of ``f`` may be omitted; weighted least squares ``sum_k w_k r_k^2`` are
-expressed by returning ``sqrt(2 w_k) r_k`` from ``residual``. All constraint values and
-Jacobians come from one callback because in the motion-planning application a single
-dynamics pass produces all of them.
+It solves the :class:`~fictload.solvers.problem.NLPProblem`; see there for the problem, the
+multiplier signs and the KKT measure.
 
 Algorithm (one major iteration at ``x_k``; ``v(x)`` is the largest constraint violation
 and ``m(p)`` the largest violation of the constraints linearised at ``x_k``):
@@ -40,385 +33,30 @@ The solver stops on the KKT conditions, scaled by ``max(1, ||grad f||_inf)``, ev
 ``x_k`` with the multipliers of the QP solved there.
 
 Iterates always satisfy the bounds ``lb <= x <= ub`` (``x0`` is clipped).
-
-Multiplier sign convention (ProxSuite's, verified on small QPs, used for all results)::
-
-    grad f(x) + J_eq(x)' y + J_in(x)' z_in + z_box = 0,
-
-``z_in[i] > 0`` when the upper bound ``u_in[i]`` is active and ``< 0`` when the lower bound
-is active (same for ``z_box`` and ``lb``/``ub``); ``y`` has no sign restriction.
-ProxSuite's dense QP with ``box_constraints=True`` returns ``results.z`` of length
-``n_in + n``: general inequality duals first, box duals last.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
-from scipy.optimize import minimize
 
+from .problem import (
+    Evaluation,
+    IterationInfo,
+    Multipliers,
+    NLPProblem,
+    SQPOptions,
+    SQPResult,
+    Status,
+    constraint_violation,
+    evaluate,
+    kkt_residual,
+)
 from .qp import BIG as _BIG
 from .qp import DenseQP, QPSolution
-
-ObjectiveFn = Callable[[np.ndarray], tuple[float, np.ndarray]]
-ResidualFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
-ConstraintsFn = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
-Status = Literal["optimal", "infeasible", "iteration_limit", "error"]
-HessianKind = Literal["bfgs", "gauss_newton"]
-
-
-def _bound_array(value: np.ndarray | float | None, size: int, default: float,
-                 name: str) -> np.ndarray:
-    if value is None:
-        return np.full(size, default)
-    array = np.broadcast_to(np.asarray(value, dtype=float), (size,)) if np.ndim(value) == 0 \
-        else np.asarray(value, dtype=float)
-    if array.shape != (size,):
-        raise ValueError(f"{name} must have shape ({size},), got {array.shape}")
-    if np.any(np.isnan(array)):
-        raise ValueError(f"{name} contains NaN")
-    return array.copy()
-
-
-@dataclass(frozen=True)
-class NLPProblem:
-    """Smooth nonlinear program ``min f(x) s.t. c_eq = 0, l_in <= c_in <= u_in, lb <= x <= ub``.
-
-    Bounds may be infinite (``np.inf``); ``None`` means unbounded.
-
-    Attributes:
-        n: Number of variables.
-        objective: ``x (n,) -> (f, grad (n,))`` or None.
-        residual: ``x (n,) -> (r (n_r,), J_r (n_r, n))`` or None; contributes
-            ``0.5 * ||r||^2`` to ``f`` and enables the Gauss-Newton Hessian.
-        constraints: ``x (n,) -> (c_eq (n_eq,), J_eq (n_eq, n), c_in (n_in,), J_in (n_in, n))``
-            or None when ``n_eq == n_in == 0``.
-        n_eq: Number of equality constraints.
-        n_in: Number of (two-sided) inequality constraints.
-        l_in: Lower bounds of ``c_in``, shape ``(n_in,)``.
-        u_in: Upper bounds of ``c_in``, shape ``(n_in,)``.
-        lb: Lower variable bounds, shape ``(n,)``.
-        ub: Upper variable bounds, shape ``(n,)``.
-        curvature: Optional ``(x, y_eq, z_in) -> (n, n)``: the constraints' part of the
-            Lagrangian Hessian, ``sum y_i grad^2 c_eq_i + sum z_i grad^2 c_in_i`` (or the
-            part of it the caller knows), added to the Gauss-Newton Hessian.
-        second_order: Optional ``(x, y_eq, z_in) -> (n, n)``: everything of the Lagrangian
-            Hessian beyond ``J_r' J_r`` (``sum r_i grad^2 r_i`` and the constraints' part).
-            With it the Gauss-Newton SQP takes Newton steps on the active constraints'
-            null space after uncut steps (:meth:`_SQPSolver._newton_hessian`).
-    """
-
-    n: int
-    objective: ObjectiveFn | None = None
-    residual: ResidualFn | None = None
-    constraints: ConstraintsFn | None = None
-    n_eq: int = 0
-    n_in: int = 0
-    l_in: np.ndarray | None = None
-    u_in: np.ndarray | None = None
-    lb: np.ndarray | None = None
-    ub: np.ndarray | None = None
-    curvature: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
-    second_order: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
-
-    def __post_init__(self) -> None:
-        if self.n < 1 or self.n_eq < 0 or self.n_in < 0:
-            raise ValueError(f"need n >= 1, n_eq >= 0, n_in >= 0; got n={self.n}, "
-                             f"n_eq={self.n_eq}, n_in={self.n_in}")
-        if self.objective is None and self.residual is None:
-            raise ValueError("give at least one of objective and residual")
-        if self.constraints is None and self.n_eq + self.n_in > 0:
-            raise ValueError("n_eq/n_in > 0 but no constraints callable given")
-        bounds = {
-            "l_in": _bound_array(self.l_in, self.n_in, -np.inf, "l_in"),
-            "u_in": _bound_array(self.u_in, self.n_in, np.inf, "u_in"),
-            "lb": _bound_array(self.lb, self.n, -np.inf, "lb"),
-            "ub": _bound_array(self.ub, self.n, np.inf, "ub"),
-        }
-        for lower, upper in (("l_in", "u_in"), ("lb", "ub")):
-            if np.any(bounds[lower] > bounds[upper]):
-                raise ValueError(f"{lower} must be <= {upper} elementwise")
-        for name, value in bounds.items():
-            object.__setattr__(self, name, value)
-
-
-@dataclass(frozen=True)
-class IterationInfo:
-    """Progress record of one major iteration (values at the iterate ``x_k``).
-
-    Attributes:
-        iteration: Major iteration index ``k`` (number of steps taken before it).
-        f: Objective value.
-        max_violation: Largest constraint or bound violation.
-        step_norm: Max-norm of the step taken from ``x_k`` (0 if none was taken).
-        kkt: Scaled KKT residual (stationarity and complementarity) with the QP multipliers.
-        merit: Exact penalty merit ``f + penalty * v`` (``v``: largest violation).
-        alpha: Accepted line-search step length (0 if no step was taken).
-        penalty: Merit penalty parameter ``mu`` used for the step.
-        elastic: Whether the step came from elastic mode (relaxed QP).
-        qp_iterations: ProxSuite iterations spent in this major iteration.
-        hessian: The QP Hessian of the step: "G" Gauss-Newton (+ known constraint
-            curvature), "N" exact on the active constraints' null space, "B" BFGS.
-    """
-
-    iteration: int
-    f: float
-    max_violation: float
-    step_norm: float
-    kkt: float
-    merit: float
-    alpha: float
-    penalty: float
-    elastic: bool
-    qp_iterations: int
-    hessian: str = "G"
-
-    def format(self) -> str:
-        """One fixed-width progress line (see :meth:`header`)."""
-        return (f"{self.iteration:5d} {self.f:14.7e} {self.max_violation:9.2e} "
-                f"{self.step_norm:9.2e} {self.kkt:9.2e} {self.merit:14.7e} {self.alpha:8.2e} "
-                f"{self.penalty:8.1e} {'E' if self.elastic else ' '}{self.hessian} "
-                f"{self.qp_iterations:5d}")
-
-    @staticmethod
-    def header() -> str:
-        """Column titles matching :meth:`format`."""
-        return (" iter              f  max_viol      step       kkt          merit    alpha "
-                "penalty  H qp_it")
-
-
-@dataclass(frozen=True)
-class SQPOptions:
-    """Settings of :func:`solve_sqp` (and the applicable ones of :func:`solve_slsqp`).
-
-    Attributes:
-        max_iter: Maximum number of major iterations (steps).
-        kkt_tol: Tolerance on the KKT residual, scaled by ``max(1, ||grad f||_inf)``.
-        feas_tol: Tolerance on the largest absolute constraint violation.
-        step_tol: Stop when ``||p||_inf <= step_tol * (1 + ||x||_inf)`` at a feasible point.
-        infeasibility_tol: Declare the problem infeasible at an infeasible point when the
-            proximal feasibility step ``p_F`` (module docstring), roughly
-            ``|grad v| / v``, is shorter than this (max-norm).
-        hessian: "bfgs" (damped BFGS of the Lagrangian) or "gauss_newton"
-            (``J_r' J_r``, needs ``residual``; ignores curvature of ``objective`` and of
-            the constraints).
-        gauss_newton_regularization: Diagonal shift of ``J_r' J_r``, relative to its largest
-            diagonal entry. It only changes the steps, not the solution, and keeps the QP
-            conditioned well enough for ProxSuite (1e-8 cost ~20x more QP iterations than
-            1e-6 on a motion-planning QP).
-        initial_penalty: Initial merit penalty ``mu``.
-        max_penalty: Upper limit of ``mu``.
-        multiplier_limit: Enter elastic mode when QP multipliers exceed
-            ``multiplier_limit * max(1, ||grad f||_inf)``.
-        armijo: Sufficient-decrease constant of the line search.
-        max_line_search: Maximum number of trial points per line search.
-        second_order_correction: Try second-order corrections when the full step fails.
-        max_corrections: Most successive corrections per step (each from the constraint
-            values at the previous corrected point; they stop once the merit test passes
-            or the violation stops falling). With 1, a 10-link planar chain stayed at the
-            200-iteration cap and a 3R task from an on-path start crawled (200
-            iterations); with 8 they converged in 130 and 35.
-        newton_floor: With ``problem.second_order``: least curvature of the exact reduced
-            Hessian relative to Gauss-Newton's (:meth:`_SQPSolver._newton_hessian`).
-            Iterations on the 3R planning task / a planar 10-link chain: 1e-6 (about an
-            absolute floor) 185 / cap, 0.01 13 / 165, 0.1 13 / 68, 0.5 27 / 128.
-        qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
-        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
-            an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
-            iterations and 100 s, where 200 let ProxSuite certify infeasibility in 291).
-        qp_screening: Solve each QP on a working set of rows (exact; see
-            :mod:`fictload.solvers.qp`) instead of all rows.
-        qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
-            only (:class:`fictload.solvers.qp.DenseQP`).
-        qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
-            ill-conditioned planning QPs stalled above it until the iteration cap).
-        verbose: Print one progress line per iteration.
-        callback: Called with an :class:`IterationInfo` after every iteration.
-    """
-
-    max_iter: int = 200
-    kkt_tol: float = 1e-6
-    feas_tol: float = 1e-6
-    step_tol: float = 1e-12
-    infeasibility_tol: float = 1e-6
-    hessian: HessianKind = "bfgs"
-    gauss_newton_regularization: float = 1e-6
-    initial_penalty: float = 1.0
-    max_penalty: float = 1e10
-    multiplier_limit: float = 1e4
-    armijo: float = 1e-4
-    max_line_search: int = 40
-    second_order_correction: bool = True
-    max_corrections: int = 8
-    newton_floor: float = 0.1
-    qp_max_iter: int = 200
-    qp_max_inner_iter: int = 200
-    qp_tol: float = 1e-8
-    qp_screening: bool = True
-    qp_working_radius: float = 0.1
-    verbose: bool = False
-    callback: Callable[[IterationInfo], None] | None = None
-
-    def __post_init__(self) -> None:
-        if self.hessian not in ("bfgs", "gauss_newton"):
-            raise ValueError(f"hessian must be 'bfgs' or 'gauss_newton', got {self.hessian!r}")
-        if (self.max_iter < 0 or self.max_line_search < 1 or self.qp_max_iter < 1
-                or self.qp_max_inner_iter < 1):
-            raise ValueError("max_iter must be >= 0; max_line_search and the qp caps >= 1")
-
-
-@dataclass(frozen=True)
-class Multipliers:
-    """Lagrange multipliers (sign convention in the module docstring).
-
-    Attributes:
-        eq: Equality multipliers ``y``, shape ``(n_eq,)``.
-        ineq: Inequality multipliers ``z_in``, shape ``(n_in,)``; > 0 at active upper bounds.
-        box: Bound multipliers ``z_box``, shape ``(n,)``; > 0 at active upper bounds.
-    """
-
-    eq: np.ndarray
-    ineq: np.ndarray
-    box: np.ndarray
-
-
-@dataclass(frozen=True)
-class SQPResult:
-    """Outcome of :func:`solve_sqp` or :func:`solve_slsqp`.
-
-    Attributes:
-        x: Final iterate, shape ``(n,)``.
-        f: Objective at ``x``.
-        status: "optimal", "infeasible" (locally: ``x`` minimises the violation),
-            "iteration_limit" or "error".
-        iterations: Number of major iterations (steps) taken.
-        multipliers: Lagrange multipliers at ``x``.
-        kkt_residual: Scaled KKT residual at ``x``.
-        max_violation: Largest constraint or bound violation at ``x``.
-        wall_time: Elapsed time [s].
-        history: One record per major iteration.
-        message: Human-readable reason for termination.
-        n_evaluations: Number of problem evaluations (objective + constraints together).
-    """
-
-    x: np.ndarray
-    f: float
-    status: Status
-    iterations: int
-    multipliers: Multipliers
-    kkt_residual: float
-    max_violation: float
-    wall_time: float
-    history: tuple[IterationInfo, ...]
-    message: str
-    n_evaluations: int
-
-    @property
-    def success(self) -> bool:
-        """True when ``status == "optimal"``."""
-        return self.status == "optimal"
-
-
-# --------------------------------------------------------------------------------------
-# Problem evaluation and optimality measures
-# --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Evaluation:
-    """Everything the solver needs at one point."""
-
-    x: np.ndarray
-    f: float
-    grad: np.ndarray
-    c_eq: np.ndarray
-    J_eq: np.ndarray
-    c_in: np.ndarray
-    J_in: np.ndarray
-    J_r: np.ndarray | None
-    violation: float  # largest constraint violation (bounds hold by construction)
-    max_violation: float
-
-    @property
-    def finite(self) -> bool:
-        arrays = (self.grad, self.c_eq, self.J_eq, self.c_in, self.J_in)
-        return bool(np.isfinite(self.f) and all(np.all(np.isfinite(a)) for a in arrays))
-
-
-def _checked(array: np.ndarray, shape: tuple[int, ...], name: str) -> np.ndarray:
-    array = np.asarray(array, dtype=float)
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    return array
-
-
-def _constraint_violation(c_eq: np.ndarray, c_in: np.ndarray, l_in: np.ndarray,
-                          u_in: np.ndarray) -> np.ndarray:
-    """Elementwise violation of ``c_eq = 0`` and ``l_in <= c_in <= u_in``, shape (n_eq+n_in,)."""
-    return np.concatenate([np.abs(c_eq), np.maximum(0.0, np.maximum(l_in - c_in, c_in - u_in))])
-
-
-def _evaluate(problem: NLPProblem, x: np.ndarray) -> _Evaluation:
-    """Evaluates objective, residual and constraints (with derivatives) at ``x``."""
-    n = problem.n
-    f, grad = 0.0, np.zeros(n)
-    r, J_r = None, None
-    if problem.objective is not None:
-        f_obj, g_obj = problem.objective(x)
-        f, grad = float(f_obj), _checked(g_obj, (n,), "objective gradient")
-    if problem.residual is not None:
-        r, J_r = problem.residual(x)
-        r = np.atleast_1d(np.asarray(r, dtype=float))
-        if r.ndim != 1:
-            raise ValueError(f"residual must have shape (n_r,), got {r.shape}")
-        J_r = _checked(J_r, (r.size, n), "residual Jacobian")
-        f += 0.5 * float(r @ r)
-        grad = grad + J_r.T @ r
-    if problem.constraints is not None:
-        c_eq, J_eq, c_in, J_in = problem.constraints(x)
-        c_eq = _checked(np.atleast_1d(c_eq), (problem.n_eq,), "c_eq")
-        J_eq = _checked(J_eq, (problem.n_eq, n), "J_eq")
-        c_in = _checked(np.atleast_1d(c_in), (problem.n_in,), "c_in")
-        J_in = _checked(J_in, (problem.n_in, n), "J_in")
-    else:
-        c_eq, J_eq, c_in, J_in = np.zeros(0), np.zeros((0, n)), np.zeros(0), np.zeros((0, n))
-    violation = _constraint_violation(c_eq, c_in, problem.l_in, problem.u_in)
-    bound_violation = np.maximum(0.0, np.maximum(problem.lb - x, x - problem.ub))
-    max_violation = float(np.max(np.concatenate([violation, bound_violation]), initial=0.0))
-    return _Evaluation(x=x, f=f, grad=grad, c_eq=c_eq, J_eq=J_eq, c_in=c_in, J_in=J_in, J_r=J_r,
-                       violation=float(np.max(violation, initial=0.0)),
-                       max_violation=max_violation)
-
-
-def _complementarity(z: np.ndarray, value: np.ndarray, lower: np.ndarray,
-                     upper: np.ndarray) -> float:
-    """Largest ``|z| * distance`` to the bound that the sign of ``z`` points at.
-
-    A multiplier on an infinite bound is an error of its own size.
-    """
-    def pairing(mask: np.ndarray, bound: np.ndarray) -> np.ndarray:
-        distance = np.where(np.abs(bound) >= _BIG, 1.0, np.abs(bound - value))
-        return np.where(mask, np.abs(z) * distance, 0.0)
-
-    products = np.maximum(pairing(z > 0, upper), pairing(z < 0, lower))
-    return float(np.max(products, initial=0.0))
-
-
-def _kkt_residual(problem: NLPProblem, ev: _Evaluation, mult: Multipliers) -> float:
-    """Max of Lagrangian stationarity and complementarity, over ``max(1, ||grad f||_inf)``."""
-    grad_lagrangian = ev.grad + ev.J_eq.T @ mult.eq + ev.J_in.T @ mult.ineq + mult.box
-    stationarity = float(np.max(np.abs(grad_lagrangian), initial=0.0))
-    complementarity = max(
-        _complementarity(mult.ineq, ev.c_in, problem.l_in, problem.u_in),
-        _complementarity(mult.box, ev.x, problem.lb, problem.ub),
-    )
-    return max(stationarity, complementarity) / max(1.0, float(np.max(np.abs(ev.grad))))
-
 
 # --------------------------------------------------------------------------------------
 # QP subproblems
@@ -474,7 +112,7 @@ def _damped_bfgs_update(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarr
 
 @dataclass
 class _SQPState:
-    ev: _Evaluation
+    ev: Evaluation
     B: np.ndarray
     penalty: float
     elastic: bool = False
@@ -508,12 +146,12 @@ class _SQPSolver:
                                      max_radius=opts.qp_working_radius)
         return self._qps[key]
 
-    def _linear_violation(self, ev: _Evaluation, p: np.ndarray) -> float:
+    def _linear_violation(self, ev: Evaluation, p: np.ndarray) -> float:
         pb = self.problem
-        return float(np.max(_constraint_violation(ev.c_eq + ev.J_eq @ p, ev.c_in + ev.J_in @ p,
+        return float(np.max(constraint_violation(ev.c_eq + ev.J_eq @ p, ev.c_in + ev.J_in @ p,
                                                   pb.l_in, pb.u_in), initial=0.0))
 
-    def _regular_qp(self, ev: _Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
+    def _regular_qp(self, ev: Evaluation, B: np.ndarray, c_eq: np.ndarray, c_in: np.ndarray,
                     detect_infeasibility: bool = True) -> QPSolution:
         """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
         pb = self.problem
@@ -521,7 +159,7 @@ class _SQPSolver:
             B, ev.grad, ev.J_eq, -c_eq, ev.J_in, pb.l_in - c_in, pb.u_in - c_in,
             pb.lb - ev.x, pb.ub - ev.x)
 
-    def _elastic_qp(self, ev: _Evaluation, H: np.ndarray, g: np.ndarray,
+    def _elastic_qp(self, ev: Evaluation, H: np.ndarray, g: np.ndarray,
                     weight: float) -> QPSolution:
         """``min 0.5 p'Hp + g'p + weight * m(p)`` over ``lb - x <= p <= ub - x``.
 
@@ -563,13 +201,13 @@ class _SQPSolver:
 
     # ---- search direction ------------------------------------------------------------
 
-    def _acceptable(self, ev: _Evaluation, sol: QPSolution) -> bool:
+    def _acceptable(self, ev: Evaluation, sol: QPSolution) -> bool:
         """Whether a regular QP step can be used: solved, with multipliers of sane size."""
         cap = self.options.multiplier_limit * max(1.0, float(np.max(np.abs(ev.grad))))
         largest = max(np.max(np.abs(sol.y), initial=0.0), np.max(np.abs(sol.z_in), initial=0.0))
         return sol.solved and largest <= cap
 
-    def _qp_step(self, ev: _Evaluation, sol: QPSolution, elastic: bool, penalty: float,
+    def _qp_step(self, ev: Evaluation, sol: QPSolution, elastic: bool, penalty: float,
                  qp_iterations: int, infeasible: bool = False) -> _Step:
         return _Step(p=sol.x, multipliers=Multipliers(sol.y, sol.z_in, sol.z_box),
                      linear_violation=self._linear_violation(ev, sol.x), elastic=elastic,
@@ -647,7 +285,7 @@ class _SQPSolver:
             step = self._qp_step(ev, feasibility, True, penalty, qp_iterations)
         return dataclasses.replace(step, qp_iterations=qp_iterations)
 
-    def _updated_penalty(self, ev: _Evaluation, step: _Step, B: np.ndarray) -> float:
+    def _updated_penalty(self, ev: Evaluation, step: _Step, B: np.ndarray) -> float:
         """Smallest increase of ``mu`` making the step a descent direction of the merit.
 
         Nocedal & Wright (18.36): ``mu >= (g'p + 0.5 p'Bp) / ((1 - 0.1) (v - m(p)))``
@@ -672,13 +310,13 @@ class _SQPSolver:
 
     # ---- line search -----------------------------------------------------------------
 
-    def _trial(self, state: _SQPState, x: np.ndarray) -> _Evaluation | None:
+    def _trial(self, state: _SQPState, x: np.ndarray) -> Evaluation | None:
         pb = self.problem
-        ev = _evaluate(pb, np.clip(x, pb.lb, pb.ub))
+        ev = evaluate(pb, np.clip(x, pb.lb, pb.ub))
         state.n_evaluations += 1
         return ev if ev.finite else None
 
-    def _second_order_correction(self, state: _SQPState, trial: _Evaluation,
+    def _second_order_correction(self, state: _SQPState, trial: Evaluation,
                                  p: np.ndarray) -> np.ndarray | None:
         """Step whose linearised constraints match the curvature seen at ``x + p``."""
         ev = state.ev
@@ -686,7 +324,7 @@ class _SQPSolver:
         return sol.x if sol.solved else None
 
     def _line_search(self, state: _SQPState, step: _Step,
-                     penalty: float) -> tuple[_Evaluation, float] | None:
+                     penalty: float) -> tuple[Evaluation, float] | None:
         """Armijo backtracking on ``f + penalty * v``; returns the new point and ``alpha``."""
         ev, opts = state.ev, self.options
         p = step.p
@@ -741,14 +379,14 @@ class _SQPSolver:
 
     # ---- Hessian ---------------------------------------------------------------------
 
-    def _gauss_newton(self, ev: _Evaluation) -> np.ndarray:
+    def _gauss_newton(self, ev: Evaluation) -> np.ndarray:
         if ev.J_r is None:
             raise ValueError("hessian='gauss_newton' needs problem.residual")
         gn = ev.J_r.T @ ev.J_r
         shift = self.options.gauss_newton_regularization * max(1.0, float(np.max(np.diag(gn))))
         return gn + shift * np.eye(self.problem.n)
 
-    def _updated_hessian(self, state: _SQPState, new: _Evaluation, mult: Multipliers) -> None:
+    def _updated_hessian(self, state: _SQPState, new: Evaluation, mult: Multipliers) -> None:
         if self.options.hessian == "gauss_newton":
             gauss_newton = self._gauss_newton(new)
             B = gauss_newton
@@ -785,7 +423,7 @@ class _SQPSolver:
         return np.concatenate([np.flatnonzero(np.abs(mult.ineq) > floor),
                                self.problem.n_in + np.flatnonzero(np.abs(mult.box) > floor)])
 
-    def _newton_hessian(self, ev: _Evaluation, mult: Multipliers, active: np.ndarray,
+    def _newton_hessian(self, ev: Evaluation, mult: Multipliers, active: np.ndarray,
                         gauss_newton: np.ndarray, fallback: np.ndarray) -> np.ndarray:
         """Exact Lagrangian Hessian on the null space Z of the active constraints.
 
@@ -835,7 +473,7 @@ class _SQPSolver:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (pb.n,):
             raise ValueError(f"x0 must have shape ({pb.n},), got {x0.shape}")
-        ev = _evaluate(pb, np.clip(x0, pb.lb, pb.ub))
+        ev = evaluate(pb, np.clip(x0, pb.lb, pb.ub))
         if not ev.finite:
             raise ValueError("objective, gradient or constraints are not finite at x0")
         B = self._gauss_newton(ev) if opts.hessian == "gauss_newton" else np.eye(pb.n)
@@ -852,7 +490,7 @@ class _SQPSolver:
                 return self._result(state, k, mult, kkt, "error",
                                     "QP subproblem could not be solved", start)
             mult = step.multipliers
-            kkt = _kkt_residual(pb, ev, mult)
+            kkt = kkt_residual(pb, ev, mult)
             penalty = self._updated_penalty(ev, step, state.B)
             p_norm = float(np.max(np.abs(step.p)))
 
@@ -933,97 +571,3 @@ def solve_sqp(problem: NLPProblem, x0: np.ndarray,
             or passed in ``x0``, or when ``x0`` gives non-finite values.
     """
     return _SQPSolver(problem, options or SQPOptions()).run(x0)
-
-
-# --------------------------------------------------------------------------------------
-# SciPy SLSQP baseline
-# --------------------------------------------------------------------------------------
-
-
-def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
-                options: SQPOptions | None = None) -> SQPResult:
-    """Solves ``problem`` with ``scipy.optimize.minimize(method="SLSQP")`` for comparison.
-
-    Uses ``options.max_iter`` and ``ftol = 1e-4 * options.kkt_tol``; the Hessian, penalty and
-    QP settings do not apply. Two-sided inequalities are split into their finite sides.
-    Box multipliers, which SciPy does not return, are recovered from the stationarity
-    residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
-    SciPy's exit 8 (line search failed) counts as optimal when that KKT residual and the
-    violation are within the tolerances.
-
-    Args:
-        problem: The nonlinear program.
-        x0: Starting point, shape ``(n,)``.
-        options: Solver settings; defaults to ``SQPOptions()``.
-
-    Returns:
-        The result with SciPy's multipliers converted to this module's sign convention.
-    """
-    start = time.perf_counter()
-    opts = options or SQPOptions()
-    pb = problem
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (pb.n,):
-        raise ValueError(f"x0 must have shape ({pb.n},), got {x0.shape}")
-
-    cache: dict[str, _Evaluation] = {}
-    n_evaluations = 0
-
-    def at(x: np.ndarray) -> _Evaluation:
-        # SLSQP asks for f, grad and every constraint separately; evaluate once per x.
-        nonlocal n_evaluations
-        if "last" not in cache or not np.array_equal(cache["last"].x, x):
-            cache["last"] = _evaluate(pb, np.array(x, dtype=float))
-            n_evaluations += 1
-        return cache["last"]
-
-    lower_rows = np.flatnonzero(np.isfinite(pb.l_in))
-    upper_rows = np.flatnonzero(np.isfinite(pb.u_in))
-    constraints = []
-    if pb.n_eq:
-        constraints.append({"type": "eq", "fun": lambda x: at(x).c_eq,
-                            "jac": lambda x: at(x).J_eq})
-    if lower_rows.size:
-        constraints.append({"type": "ineq", "fun": lambda x: at(x).c_in[lower_rows]
-                            - pb.l_in[lower_rows], "jac": lambda x: at(x).J_in[lower_rows]})
-    if upper_rows.size:
-        constraints.append({"type": "ineq", "fun": lambda x: pb.u_in[upper_rows]
-                            - at(x).c_in[upper_rows], "jac": lambda x: -at(x).J_in[upper_rows]})
-    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
-              for lo, hi in zip(pb.lb, pb.ub, strict=True)]
-    raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
-                   bounds=bounds, constraints=constraints,
-                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.kkt_tol})
-
-    ev = at(raw.x)
-    # SciPy: grad f = sum lambda_i grad g_i with g_i >= 0, i.e. the opposite sign of ours.
-    lam = np.asarray(getattr(raw, "multipliers", np.zeros(0)), dtype=float)
-    y = np.zeros(pb.n_eq)
-    z_in = np.zeros(pb.n_in)
-    if lam.size == pb.n_eq + lower_rows.size + upper_rows.size:
-        y = -lam[:pb.n_eq]
-        z_in[lower_rows] -= lam[pb.n_eq:pb.n_eq + lower_rows.size]
-        z_in[upper_rows] += lam[pb.n_eq + lower_rows.size:]
-    remainder = -(ev.grad + ev.J_eq.T @ y + ev.J_in.T @ z_in)
-    tol = 1e-8 * (1.0 + np.abs(ev.x))
-    at_upper = np.abs(ev.x - pb.ub) <= tol
-    at_lower = np.abs(ev.x - pb.lb) <= tol
-    z_box = np.where(at_upper & (remainder > 0), remainder, 0.0)
-    z_box = np.where(at_lower & (remainder < 0), remainder, z_box)
-    mult = Multipliers(y, z_in, z_box)
-
-    statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
-    status = statuses.get(int(raw.status), "error")
-    kkt = _kkt_residual(pb, ev, mult)
-    if (int(raw.status) == 8 and ev.max_violation <= opts.feas_tol
-            and kkt <= opts.kkt_tol):
-        # "Positive directional derivative for linesearch": SLSQP's line search fails at
-        # round-off level at the optimum; seen on a planning test with one BLAS thread
-        # only (KKT residual 7e-8). Our own KKT test decides.
-        status = "optimal"
-    if status == "optimal" and ev.max_violation > opts.feas_tol:
-        status = "error"
-    return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
-                     multipliers=mult, kkt_residual=kkt,
-                     max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
-                     history=(), message=str(raw.message), n_evaluations=n_evaluations)

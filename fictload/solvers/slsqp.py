@@ -1,0 +1,112 @@
+"""SciPy's SLSQP on the same :class:`~fictload.solvers.problem.NLPProblem`: the baseline."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .problem import (
+    Evaluation,
+    Multipliers,
+    NLPProblem,
+    SQPOptions,
+    SQPResult,
+    Status,
+    evaluate,
+    kkt_residual,
+)
+
+# --------------------------------------------------------------------------------------
+# SciPy SLSQP baseline
+# --------------------------------------------------------------------------------------
+
+
+def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
+                options: SQPOptions | None = None) -> SQPResult:
+    """Solves ``problem`` with ``scipy.optimize.minimize(method="SLSQP")`` for comparison.
+
+    Uses ``options.max_iter`` and ``ftol = 1e-4 * options.kkt_tol``; the Hessian, penalty and
+    QP settings do not apply. Two-sided inequalities are split into their finite sides.
+    Box multipliers, which SciPy does not return, are recovered from the stationarity
+    residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
+    SciPy's exit 8 (line search failed) counts as optimal when that KKT residual and the
+    violation are within the tolerances.
+
+    Args:
+        problem: The nonlinear program.
+        x0: Starting point, shape ``(n,)``.
+        options: Solver settings; defaults to ``SQPOptions()``.
+
+    Returns:
+        The result with SciPy's multipliers converted to this module's sign convention.
+    """
+    start = time.perf_counter()
+    opts = options or SQPOptions()
+    pb = problem
+    x0 = np.asarray(x0, dtype=float)
+    if x0.shape != (pb.n,):
+        raise ValueError(f"x0 must have shape ({pb.n},), got {x0.shape}")
+
+    cache: dict[str, Evaluation] = {}
+    n_evaluations = 0
+
+    def at(x: np.ndarray) -> Evaluation:
+        # SLSQP asks for f, grad and every constraint separately; evaluate once per x.
+        nonlocal n_evaluations
+        if "last" not in cache or not np.array_equal(cache["last"].x, x):
+            cache["last"] = evaluate(pb, np.array(x, dtype=float))
+            n_evaluations += 1
+        return cache["last"]
+
+    lower_rows = np.flatnonzero(np.isfinite(pb.l_in))
+    upper_rows = np.flatnonzero(np.isfinite(pb.u_in))
+    constraints = []
+    if pb.n_eq:
+        constraints.append({"type": "eq", "fun": lambda x: at(x).c_eq,
+                            "jac": lambda x: at(x).J_eq})
+    if lower_rows.size:
+        constraints.append({"type": "ineq", "fun": lambda x: at(x).c_in[lower_rows]
+                            - pb.l_in[lower_rows], "jac": lambda x: at(x).J_in[lower_rows]})
+    if upper_rows.size:
+        constraints.append({"type": "ineq", "fun": lambda x: pb.u_in[upper_rows]
+                            - at(x).c_in[upper_rows], "jac": lambda x: -at(x).J_in[upper_rows]})
+    bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
+              for lo, hi in zip(pb.lb, pb.ub, strict=True)]
+    raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
+                   bounds=bounds, constraints=constraints,
+                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.kkt_tol})
+
+    ev = at(raw.x)
+    # SciPy: grad f = sum lambda_i grad g_i with g_i >= 0, i.e. the opposite sign of ours.
+    lam = np.asarray(getattr(raw, "multipliers", np.zeros(0)), dtype=float)
+    y = np.zeros(pb.n_eq)
+    z_in = np.zeros(pb.n_in)
+    if lam.size == pb.n_eq + lower_rows.size + upper_rows.size:
+        y = -lam[:pb.n_eq]
+        z_in[lower_rows] -= lam[pb.n_eq:pb.n_eq + lower_rows.size]
+        z_in[upper_rows] += lam[pb.n_eq + lower_rows.size:]
+    remainder = -(ev.grad + ev.J_eq.T @ y + ev.J_in.T @ z_in)
+    tol = 1e-8 * (1.0 + np.abs(ev.x))
+    at_upper = np.abs(ev.x - pb.ub) <= tol
+    at_lower = np.abs(ev.x - pb.lb) <= tol
+    z_box = np.where(at_upper & (remainder > 0), remainder, 0.0)
+    z_box = np.where(at_lower & (remainder < 0), remainder, z_box)
+    mult = Multipliers(y, z_in, z_box)
+
+    statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
+    status = statuses.get(int(raw.status), "error")
+    kkt = kkt_residual(pb, ev, mult)
+    if (int(raw.status) == 8 and ev.max_violation <= opts.feas_tol
+            and kkt <= opts.kkt_tol):
+        # "Positive directional derivative for linesearch": SLSQP's line search fails at
+        # round-off level at the optimum; seen on a planning test with one BLAS thread
+        # only (KKT residual 7e-8). Our own KKT test decides.
+        status = "optimal"
+    if status == "optimal" and ev.max_violation > opts.feas_tol:
+        status = "error"
+    return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
+                     multipliers=mult, kkt_residual=kkt,
+                     max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
+                     history=(), message=str(raw.message), n_evaluations=n_evaluations)
