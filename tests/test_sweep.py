@@ -209,7 +209,7 @@ def test_pool_sweep_writes_summary_cases_and_folders(pool_sweep: tuple[int, Path
     assert float(rows[1]["peak_tau:j1"]) > float(rows[0]["peak_tau:j1"])
     bad = rows[2]
     assert bad["cost"] == "" and bad["peak_tau:j1"] == "" and float(bad["margin"]) < 0
-    assert "no posture on the path holds the loads" in bad["error"]
+    assert "infeasible: phase-1" in bad["error"] and "static screen flags" in bad["error"]
     cases = json.loads((out / "cases.json").read_text())
     assert cases["parameters"] == ["loads[0].force[0]"]
     assert [c["values"]["loads[0].force[0]"] for c in cases["cases"]] == [-1, -1000, -10000]

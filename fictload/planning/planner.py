@@ -1,13 +1,15 @@
 """Optimal dynamic motion planning (the paper's sections 4 and 5.2), end to end.
 
 :func:`plan` takes a :class:`~fictload.planning.task.Task`, builds its model (with fictitious
-joints if asked), checks static feasibility along the path, builds a load-aware initial
-guess, transcribes the problem (:mod:`fictload.planning.transcription`), solves it with our SQP on
-ProxSuite QPs or with scipy's SLSQP, and evaluates the result: trajectories, torques,
-constraint loads, and the worst violation of every constraint kind.
+joints if asked), screens the path statically (zero acceleration), builds a load-aware
+initial guess, transcribes the problem (:mod:`fictload.planning.transcription`), solves it
+with our SQP on ProxSuite QPs or with scipy's SLSQP, and evaluates the result:
+trajectories, torques, constraint loads, and the worst violation of every constraint kind.
 
-An infeasible task comes back with ``status = "infeasible"`` and a diagnosis naming the
-joint and time where it cannot be met — never as ``"optimal"``.
+``infeasible`` needs a certificate for the transcribed dynamic problem: a converged
+phase-1 solve (:mod:`fictload.planning.feasibility`) whose least largest violation stays
+above tolerance, reported with the binding joint, constraint kind and time. The static
+screen never decides alone; see :func:`plan` for the four statuses.
 """
 
 from __future__ import annotations
@@ -25,13 +27,19 @@ from ..mechanics.statics import Margin, StaticAnalysis
 from ..robot.model import RobotModel
 from ..solvers.problem import SQPResult
 from .bspline import BSplineBasis
+from .feasibility import Phase1Result, phase1
 from .task import Task, load_task, task_models
 from .transcription import Transcription
 
 
 @dataclass(frozen=True, eq=False)
 class Diagnosis:
-    """Static feasibility along the path (``fictload check``).
+    """The static screen along the path (``fictload check``): zero velocity and
+    acceleration at every sample.
+
+    Fast, and a diagnosis of where the loads are hard to hold, but not a verdict: a
+    rest-to-rest motion accelerates, and a redundant arm can use that inertia against
+    gravity and the loads (:func:`plan` tries a flagged task dynamically).
 
     Attributes:
         feasible: Whether every sample has a non-negative best static margin.
@@ -52,19 +60,21 @@ class Diagnosis:
     postures: np.ndarray
 
     def message(self) -> str:
-        """One line for people."""
+        """One line for people (a screen's finding, not a verdict on the motion)."""
         k = self.worst
         m = self.margins[k]
         if self.feasible:
-            return (f"statically feasible: smallest best margin {100 * m:.2f} % "
+            return (f"static screen passed: smallest best static margin {100 * m:.2f} % "
                     f"(joint {self.joints[k]} at t = {self.times[k]:.3g} s)")
         bad = np.flatnonzero(self.margins < 0)
         others = [j for j in self.binding[k] if j != self.joints[k]]
         also = f" (as does {', '.join(others)}, balanced against it)" if others else ""
-        return (f"infeasible: no posture on the path holds the loads within the torque "
-                f"limits from t = {self.times[bad[0]]:.3g} s to {self.times[bad[-1]]:.3g} s; "
-                f"worst at t = {self.times[k]:.3g} s, where joint {self.joints[k]} needs "
-                f"{-100 * m:.2f} % more than its limit even in the best posture{also}")
+        return (f"static screen flags the task: holding still, no posture on the path keeps "
+                f"the torques within their limits from t = {self.times[bad[0]]:.3g} s to "
+                f"{self.times[bad[-1]]:.3g} s; worst at t = {self.times[k]:.3g} s, where "
+                f"joint {self.joints[k]} needs {-100 * m:.2f} % more than its limit even in "
+                f"the best posture{also} (accelerations can help or hurt: the screen is "
+                f"not a verdict)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -78,8 +88,9 @@ class PlanResult:
         robot: The model the solve used.
         cost: Cost value (unscaled: [N^2 m^2 s] for energy, [J] for metabolic).
         iterations: Solver iterations.
-        wall_time: Solver wall time [s] (initial guess and check excluded).
-        setup_time: Check + initial guess wall time [s].
+        wall_time: Solve wall time [s]: the optimisation and any phase-1 after it (or
+            before it, for a task the static screen flagged).
+        setup_time: Static screen + initial guess wall time [s].
         solver: ``sqp`` or ``slsqp``.
         control_points: B-spline control points of every joint, shape (nc, nv).
         violations: Per constraint kind: max scaled violation, joint and time of the worst.
@@ -87,6 +98,8 @@ class PlanResult:
         history: Per-iteration records of the solver.
         solution: What the solver returned (point, multipliers, KKT residual, violation),
             ``None`` when no solve ran.
+        phase1: The phase-1 solve behind an ``infeasible`` verdict or an unclassified
+            stop (:mod:`fictload.planning.feasibility`), ``None`` when none ran.
     """
 
     status: str
@@ -103,6 +116,7 @@ class PlanResult:
     diagnosis: Diagnosis | None = None
     history: list[dict[str, float]] = field(default_factory=list)
     solution: SQPResult | None = None
+    phase1: Phase1Result | None = None
 
     @property
     def basis(self) -> BSplineBasis:
@@ -278,15 +292,31 @@ def fit_control_points(transcription: Transcription, q: np.ndarray) -> np.ndarra
 # ------------------------------------------------------------------ planning
 
 
+#: ``fictload plan``'s exit code per status (2 is bad input, before any planning).
+EXIT_CODES = {"optimal": 0, "infeasible": 1, "iteration_limit": 3, "error": 4}
+
+
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None) -> PlanResult:
     """Plan the optimal motion of a task.
 
+    Verdicts (``PlanResult.status``):
+
+    * ``optimal``: the solver met its KKT conditions and every constraint holds within
+      the task's feasibility tolerance;
+    * ``infeasible``: a converged phase-1 solve of the same transcription
+      (:mod:`fictload.planning.feasibility`) could not bring the largest violation below
+      the tolerance — a local certificate, named in the message with its binding
+      constraints;
+    * ``iteration_limit``: the solver hit ``solver.max_iter`` (the message says whether a
+      feasible motion is known);
+    * ``error``: the solver broke down and no phase-1 could classify the task.
+
     Args:
         task: The validated task, or the path of a task file.
         progress: Called with one line per stage / iteration (``None``: silent).
-        check_first: Run the static feasibility check before optimising; an infeasible
-            task is then reported without optimising.
+        check_first: Run the static screen (zero acceleration) first; a task it flags is
+            tried dynamically (phase-1) before any verdict.
         solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
 
     Returns:
@@ -302,42 +332,79 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     effort = effort_limits(task, robot)
     name = solver or task.solver.name
     transcription = Transcription(task, robot, effort)
+    tolerance = 10 * task.solver.feasibility
     diagnosis = None
     if check_first and task.path is not None and np.isfinite(effort).any():
         diagnosis = analyse(task, robot, effort, progress)
         if progress:
             progress(diagnosis.message())
-        if not diagnosis.feasible:
-            P = np.zeros((task.control_points, robot.nv))
-            return PlanResult(status="infeasible", message=diagnosis.message(), task=task,
-                              robot=robot, cost=float("nan"), iterations=0, wall_time=0.0,
-                              setup_time=time.perf_counter() - started, solver=name,
-                              control_points=P, diagnosis=diagnosis)
+    if progress:
+        progress("initial guess ...")
     x0 = initial_guess(task, robot, effort, transcription)
+    certificate = None
     setup = time.perf_counter() - started
+    if diagnosis is not None and not diagnosis.feasible:
+        if progress:
+            progress("the static screen flags the task; trying the dynamic problem")
+        certificate = phase1(transcription, x0, tolerance, progress=progress)
+        if certificate.certified:
+            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
+                               setup=setup)
+        if certificate.feasible:
+            x0 = certificate.x  # start the optimisation from the feasible motion found
     # The solvers see the cost scaled to 1 at the initial guess, so that their tolerances
     # are relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
     solution, history = solve_transcription(transcription, x0, name, task.solver, progress)
-    P = transcription.control_points(solution.x)
     transcription.cost_scale = 1.0
-    cost = transcription.objective(solution.x)[0]
     violations = measure_violations(transcription, solution.x)
-    status, message = solution.status, solution.message
     worst = max((v["max"] for v in violations.values()), default=0.0)
-    if status == "optimal" and worst > 10 * task.solver.feasibility:
-        status, message = "infeasible", f"solver stopped with violation {worst:.3g}"
-    if status == "infeasible" and diagnosis is None and task.path is not None:
-        diagnosis = analyse(task, robot, effort, None)
-    if status == "infeasible" and diagnosis is not None:
-        message = f"{message}; {diagnosis.message()}"
+    status, message = solution.status, solution.message
+    if status == "optimal" and worst <= tolerance:
+        pass
+    elif worst <= tolerance:
+        # A feasible iterate: only optimality is missing, nothing to certify.
+        status = "iteration_limit" if status == "iteration_limit" else "error"
+        message = f"{message}; the last iterate meets every constraint (not optimal)"
+    else:
+        certificate = phase1(transcription, solution.x, tolerance, progress=progress)
+        if certificate.certified:
+            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
+                               setup=setup, solution=solution, history=history)
+        status = "iteration_limit" if status == "iteration_limit" else "error"
+        message = (f"{message}; stopped with violation {worst:.3g}, unclassified: "
+                   f"{certificate.message()}")
+    cost = transcription.objective(solution.x)[0]
     return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
                       iterations=solution.iterations, wall_time=solution.wall_time,
-                      setup_time=setup, solver=name, control_points=P,
+                      setup_time=setup, solver=name,
+                      control_points=transcription.control_points(solution.x),
                       violations=violations, diagnosis=diagnosis, history=history,
-                      solution=solution)
+                      solution=solution, phase1=certificate)
+
+
+def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcription,
+                certificate: Phase1Result, diagnosis: Diagnosis | None, setup: float,
+                solution: SQPResult | None = None,
+                history: list[dict[str, float]] | None = None) -> PlanResult:
+    """The ``infeasible`` verdict on a phase-1 certificate; its motion is the phase-1 point
+    (the least violating one found)."""
+    message = f"infeasible: {certificate.message()}"
+    if diagnosis is not None:
+        message += f"; {diagnosis.message()}"
+    transcription.cost_scale = 1.0
+    return PlanResult(status="infeasible", message=message, task=task, robot=robot,
+                      cost=float("nan"),
+                      iterations=solution.iterations if solution is not None else 0,
+                      wall_time=certificate.wall_time + (solution.wall_time if solution
+                                                         is not None else 0.0),
+                      setup_time=setup, solver=name,
+                      control_points=transcription.control_points(certificate.x),
+                      violations=measure_violations(transcription, certificate.x),
+                      diagnosis=diagnosis, history=history or [], solution=solution,
+                      phase1=certificate)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray
