@@ -1,6 +1,10 @@
 """The ``fictload`` command line: a thin layer over the Python API.
 
 Exit codes: 0 on success, 2 on bad input (one line on stderr, no output file written).
+``fictload plan`` also tells its verdict: 0 ``optimal``, 1 ``infeasible`` (a phase-1
+certificate), 3 ``iteration_limit``, 4 ``error`` (the solver broke down and no phase-1 could
+classify the task); ``fictload check`` exits 1 when the static screen flags the task;
+``fictload sweep`` exits 1 when any case is not optimal.
 """
 
 from __future__ import annotations
@@ -148,7 +152,7 @@ def _planned_motion(outdir: Path, extended, original):
 
 def cmd_plan(args: argparse.Namespace) -> int:
     from .planning.outputs import write_outputs
-    from .planning.planner import plan
+    from .planning.planner import EXIT_CODES, plan
     from .planning.task import load_task
 
     task = load_task(args.task)
@@ -162,7 +166,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     print(f"{result.status}: cost {cost}, {result.iterations} iterations, "
           f"{result.wall_time:.3g} s ({result.solver}); {result.message}")
     print(f"wrote {len(files)} files to {outdir}")
-    return 0 if result.status == "optimal" else 1
+    return EXIT_CODES[result.status]
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -247,17 +251,21 @@ def build_parser() -> argparse.ArgumentParser:
     ver.add_argument("--strict", action="store_true", help=argparse.SUPPRESS)
     ver.set_defaults(func=cmd_verify)
 
-    pl = sub.add_parser("plan", help="plan the optimal motion of a task")
+    pl = sub.add_parser("plan", help="plan the optimal motion of a task",
+                        epilog="exit codes: 0 optimal, 1 infeasible (phase-1 certificate), "
+                               "2 bad input, 3 iteration_limit, 4 error")
     pl.add_argument("task", help="task file (YAML)")
     pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     pl.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     pl.add_argument("--no-check", action="store_true",
-                    help="optimise even if the static feasibility check fails")
+                    help="skip the static screen (zero acceleration); verdicts are the "
+                         "same, a flagged task is always tried dynamically")
     pl.set_defaults(func=cmd_plan)
 
-    ch = sub.add_parser("check", help="static feasibility of a task along its path")
+    ch = sub.add_parser("check", help="static screen of a task along its path (zero "
+                                      "acceleration: a diagnosis, not a verdict)")
     ch.add_argument("task", help="task file (YAML)")
     ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
     ch.set_defaults(func=cmd_check)

@@ -7,8 +7,11 @@ point, over the configurations that put the end effector on it,
   external loads, relative to the actuator limits) — a load-effective posture;
 * :meth:`StaticAnalysis.margin` finds the best achievable static torque-limit margin
   ``s = min_i (1 - |tau_i| / tau_max_i)``. A negative best margin means no posture on the
-  path can hold the loads: the task is infeasible there, whatever the motion. Inertia
-  only adds to the static torques on average, so this is a necessary condition.
+  path can *hold still* there within the limits. That is a screen, not a verdict on the
+  motion: a moving arm's inertial torques can offset gravity and the loads (a redundant
+  arm can accelerate along its self-motion without moving the end effector), so a
+  flagged task may still have a dynamic solution; the planner decides on the transcribed
+  dynamic problem (:mod:`fictload.planning.feasibility`).
 
 Both are small smooth NLPs solved by scipy's SLSQP from several deterministic starts.
 """
@@ -78,7 +81,18 @@ class StaticAnalysis:
         self.scale = np.where(np.isfinite(known), known, finite.max() if finite.size else 1.0)
         self.lower = np.maximum(robot.lower[self.real], -10 * np.pi)
         self.upper = np.minimum(robot.upper[self.real], 10 * np.pi)
+        # SLSQP asks for the objective, the constraints and their Jacobians separately at
+        # the same point: each is computed once per point.
+        self._memo: dict[str, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
         self.axes = self._task_axes()
+
+    def _cached(self, key: str, q_real: np.ndarray, compute):
+        hit = self._memo.get(key)
+        if hit is not None and np.array_equal(hit[0], q_real):
+            return hit[1]
+        value = compute(np.array(q_real, dtype=float))
+        self._memo[key] = (np.array(q_real, dtype=float), value)
+        return value
 
     def full(self, q_real: np.ndarray) -> np.ndarray:
         """Real-joint values -> full configuration with fictitious joints at zero."""
@@ -88,6 +102,9 @@ class StaticAnalysis:
 
     def position(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """End-effector point [m] (3,) and its Jacobian w.r.t. the real joints (3, n)."""
+        return self._cached("position", q_real, self._position)
+
+    def _position(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         model, data = self.robot.model, self.data
         q = self.full(q_real)
         pin.computeJointJacobians(model, data, q)
@@ -112,6 +129,9 @@ class StaticAnalysis:
 
     def static_torque(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Static torques (real joints) [N m] (n,) and d tau / d q_real (n, n)."""
+        return self._cached("torque", q_real, self._static_torque)
+
+    def _static_torque(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         q = self.full(q_real)[None]
         zero = np.zeros_like(q)
         d = self.dynamics.derivatives(q, zero, zero)
@@ -187,8 +207,9 @@ class StaticAnalysis:
             q = np.clip(q - step, self.lower, self.upper)
         return q
 
-    def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin:
-        """Best static torque-limit margin over postures on ``target``."""
+    def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin | None:
+        """Best static torque-limit margin over postures on ``target`` from ``seeds``;
+        ``None`` if no start leads onto the point (out of reach)."""
         n = len(self.real)
         limited = np.flatnonzero(self.limited)
 
@@ -225,8 +246,6 @@ class StaticAnalysis:
                            binding=tuple(names), q=q, tau=tau, position_error=error)
             if error < 1e-6 and (best is None or found.margin > best.margin):
                 best = found
-        if best is None:
-            raise ValueError("no posture reaches the point")
         return best
 
     def seeds(self, count: int = 8, rng_seed: int = 0) -> list[np.ndarray]:

@@ -67,6 +67,8 @@ def summary(result: PlanResult) -> dict:
                    "duration": result.task.duration,
                    "values": result.control_points.tolist()},
     }
+    if result.phase1 is not None:
+        out["phase1"] = result.phase1.as_dict()
     if result.diagnosis is not None:
         d = result.diagnosis
         out["feasibility"] = {"feasible": d.feasible, "message": d.message(),

@@ -204,29 +204,40 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     times = np.linspace(0.0, task.duration, task.samples)
     points = task.path.at(times / task.duration)
     seeds = statics.seeds(8)
-    margins, joints, binding, postures = [], [], [], []
-    previous: Margin | None = None
-    for k, target in enumerate(points):
-        try:
-            found = statics.margin(target, seeds if previous is None
-                                   else [previous.q, *seeds[:3]])
-        except ValueError:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {times[k]:.3g} s is out of reach of '{task.end_effector}'"
-                            ) from None
-        margins.append(found.margin)
-        joints.append(found.joint)
-        binding.append(found.binding)
-        postures.append(found.q)
-        previous = found
-        if progress:
-            progress(f"check {k + 1}/{len(points)}: t = {times[k]:.3g} s, best margin "
-                     f"{100 * found.margin:6.2f} % ({found.joint})")
-    margins_arr = np.array(margins)
+    found: list[Margin | None] = [None] * len(points)
+
+    def search(k: int, starts: list[np.ndarray]) -> None:
+        best = statics.margin(points[k], starts)
+        if best is None and len(starts) < len(seeds):
+            best = statics.margin(points[k], seeds)  # the warm start fell off the point
+        if best is None:
+            raise TaskError(f"{task.source}: path point {np.round(points[k], 4).tolist()} "
+                            f"at t = {times[k]:.3g} s is out of reach of "
+                            f"'{task.end_effector}'")
+        if found[k] is None or best.margin > found[k].margin:
+            found[k] = best
+
+    # Continuation forwards, then backwards, each sample warm-started from its neighbour's
+    # best posture and the better of the two kept: one pass alone follows whichever
+    # branch round-off picked (the 10 kN task's worst margin was -0.98 % without
+    # fictitious joints and -0.97 % with them); 8 seeds only at both ends.
+    last = len(points) - 1
+    for k in range(len(points)):
+        search(k, seeds if k == 0 else [found[k - 1].q])
+        if progress and (k % 10 == 0 or k == last):
+            progress(f"static screen (forward) {k + 1}/{len(points)}: t = {times[k]:.3g} s, "
+                     f"best margin {100 * found[k].margin:6.2f} % ({found[k].joint})")
+    for k in range(last, -1, -1):
+        search(k, [found[k].q, *seeds] if k == last else [found[k + 1].q])
+        if progress and (k % 10 == 0 or k == 0):
+            progress(f"static screen (backward) {k + 1}/{len(points)}: t = {times[k]:.3g} s, "
+                     f"best margin {100 * found[k].margin:6.2f} % ({found[k].joint})")
+    margins_arr = np.array([f.margin for f in found])
     worst = int(margins_arr.argmin())
     return Diagnosis(feasible=bool(margins_arr.min() >= -1e-9), times=times,
-                     margins=margins_arr, joints=joints, binding=binding, worst=worst,
-                     postures=np.array(postures))
+                     margins=margins_arr, joints=[f.joint for f in found],
+                     binding=[f.binding for f in found], worst=worst,
+                     postures=np.array([f.q for f in found]))
 
 
 def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
@@ -322,8 +333,6 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     Returns:
         The :class:`PlanResult`.
     """
-    from .nlp import solve_transcription
-
     if not isinstance(task, Task):
         task = load_task(task)
     started = time.perf_counter()
@@ -346,48 +355,80 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     if diagnosis is not None and not diagnosis.feasible:
         if progress:
             progress("the static screen flags the task; trying the dynamic problem")
-        certificate = phase1(transcription, x0, tolerance, progress=progress)
+        # From the initial guess or the screen's best postures, whichever violates less
+        # (a spline through the postures strays off the path where they switch branch).
+        starts = [x0, _screen_start(diagnosis, transcription)]
+        start = min(starts, key=lambda x: max(v["max"] for v in
+                                             measure_violations(transcription, x).values()))
+        certificate = phase1(transcription, start, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup)
+                               setup=setup, started=started)
         if certificate.feasible:
             x0 = certificate.x  # start the optimisation from the feasible motion found
-    # The solvers see the cost scaled to 1 at the initial guess, so that their tolerances
-    # are relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
-    transcription.cost_scale = 1.0
-    value0 = transcription.objective(x0)[0]
-    transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_transcription(transcription, x0, name, task.solver, progress)
-    transcription.cost_scale = 1.0
-    violations = measure_violations(transcription, solution.x)
-    worst = max((v["max"] for v in violations.values()), default=0.0)
-    status, message = solution.status, solution.message
-    if status == "optimal" and worst <= tolerance:
-        pass
-    elif worst <= tolerance:
-        # A feasible iterate: only optimality is missing, nothing to certify.
-        status = "iteration_limit" if status == "iteration_limit" else "error"
-        message = f"{message}; the last iterate meets every constraint (not optimal)"
-    else:
+    solution, history, violations = _solve(transcription, x0, name, progress)
+    iterations = solution.iterations
+    worst = max(v["max"] for v in violations.values())
+    if not (solution.status == "optimal" and worst <= tolerance) and worst > tolerance:
         certificate = phase1(transcription, solution.x, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, solution=solution, history=history)
+                               setup=setup, started=started, solution=solution,
+                               history=history)
+        if certificate.feasible and solution.status != "iteration_limit":
+            if progress:
+                progress(f"{solution.message}; restarting from the phase-1 motion")
+            solution, history, violations = _solve(transcription, certificate.x, name,
+                                                   progress)
+            iterations += solution.iterations
+            worst = max(v["max"] for v in violations.values())
+    status, message = solution.status, solution.message
+    if status != "optimal" or worst > tolerance:
         status = "iteration_limit" if status == "iteration_limit" else "error"
-        message = (f"{message}; stopped with violation {worst:.3g}, unclassified: "
-                   f"{certificate.message()}")
+        if worst <= tolerance:
+            message = f"{message}; the last iterate meets every constraint (not optimal)"
+        else:
+            message = f"{message}; stopped with violation {worst:.3g}, unclassified"
+            if certificate is not None:
+                message += f": {certificate.message()}"
     cost = transcription.objective(solution.x)[0]
     return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
-                      iterations=solution.iterations, wall_time=solution.wall_time,
+                      iterations=iterations,
+                      wall_time=time.perf_counter() - started - setup,
                       setup_time=setup, solver=name,
                       control_points=transcription.control_points(solution.x),
                       violations=violations, diagnosis=diagnosis, history=history,
                       solution=solution, phase1=certificate)
 
 
+def _solve(transcription: Transcription, x0: np.ndarray, name: str,
+           progress: Callable[[str], None] | None
+           ) -> tuple[SQPResult, list[dict[str, float]], dict[str, dict[str, object]]]:
+    """One optimisation from x0: the solver's result, its history and the violations."""
+    from .nlp import solve_transcription
+
+    # The solvers see the cost scaled to 1 at the start, so that their tolerances are
+    # relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
+    transcription.cost_scale = 1.0
+    value0 = transcription.objective(x0)[0]
+    transcription.cost_scale = 1.0 / max(value0, 1e-12)
+    solution, history = solve_transcription(transcription, x0, name,
+                                            transcription.task.solver, progress)
+    transcription.cost_scale = 1.0
+    return solution, history, measure_violations(transcription, solution.x)
+
+
+def _screen_start(diagnosis: Diagnosis, transcription: Transcription) -> np.ndarray:
+    """The screen's best postures (one per sample) as control points (free vector)."""
+    robot = transcription.robot
+    full = np.zeros((len(diagnosis.postures), robot.nv))
+    full[:, robot.real_indices] = diagnosis.postures
+    return transcription.vector(fit_control_points(transcription, full))
+
+
 def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcription,
                 certificate: Phase1Result, diagnosis: Diagnosis | None, setup: float,
-                solution: SQPResult | None = None,
+                started: float, solution: SQPResult | None = None,
                 history: list[dict[str, float]] | None = None) -> PlanResult:
     """The ``infeasible`` verdict on a phase-1 certificate; its motion is the phase-1 point
     (the least violating one found)."""
@@ -398,8 +439,7 @@ def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcr
     return PlanResult(status="infeasible", message=message, task=task, robot=robot,
                       cost=float("nan"),
                       iterations=solution.iterations if solution is not None else 0,
-                      wall_time=certificate.wall_time + (solution.wall_time if solution
-                                                         is not None else 0.0),
+                      wall_time=time.perf_counter() - started - setup,
                       setup_time=setup, solver=name,
                       control_points=transcription.control_points(certificate.x),
                       violations=measure_violations(transcription, certificate.x),
