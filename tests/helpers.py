@@ -14,7 +14,11 @@ import yaml
 
 from fictload import DHJoint, DHTable
 
-PLANAR3R = Path(__file__).resolve().parents[1] / "fictload" / "models" / "planar3r.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository's top folder; every test locates files from here."""
+TASKS = ROOT / "fictload" / "tasks"
+MODELS = ROOT / "fictload" / "models"
+PLANAR3R = MODELS / "planar3r.yaml"
 
 
 def _same(x: Any, y: Any, atol: float) -> bool:
