@@ -102,7 +102,7 @@ def expected_reporting_frame(original: DHTable, name: str, q: np.ndarray,
                              side: str) -> np.ndarray:
     """World pose of joint ``name``'s reporting frame J, from the ORIGINAL table.
 
-    DESIGN.md: standard DH ``J = F_(i-1) Rz(theta_i) Tz(d_i)``; modified DH ``J = F_i``;
+    docs/conventions.md: standard DH ``J = F_(i-1) Rz(theta_i) Tz(d_i)``; modified DH ``J = F_i``;
     ``child`` moves with q_i, ``parent`` is J at q_i = 0 (fixed to link i-1).
     """
     i = original.index(name)

@@ -1,6 +1,6 @@
 """Inverse dynamics with external loads and joint terms, and its exact derivatives.
 
-The torques follow the paper's eq. 7 with the sign convention of ``DESIGN.md`` (external
+The torques follow the paper's eq. 7 with the sign convention of ``docs/conventions.md`` (external
 loads act ON the manipulator)::
 
     tau = M(q) qdd + V(q, qd) + G(q) - sum_k J_k(q)^T [F_k; M_k] + T(q, qd)

@@ -1,8 +1,8 @@
 """External loads applied to a manipulator.
 
-Convention (``DESIGN.md``): an external load acts ON the manipulator. A force ``F`` [N] and a
-moment ``M`` [N m] are applied at a point of a link, and the actuator torques follow the
-paper's eq. 7::
+Convention (``docs/conventions.md``): an external load acts ON the manipulator. A force
+``F`` [N] and a moment ``M`` [N m] are applied at a point of a link, and the actuator torques
+follow the paper's eq. 7::
 
     tau = M(q) qdd + V(q, qd) + G(q) - sum_k J_k(q)^T [F_k; M_k] + T(q, qd)
 

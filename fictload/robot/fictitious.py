@@ -8,7 +8,7 @@ rows automatically, as pure DH rows in the table's own convention.
 
 Construction. For a request at real joint i with components C on side s:
 
-* The reporting frame J (DESIGN.md) is ``F_{i-1} Rz(theta_i) Tz(d_i)`` in standard DH and
+* The reporting frame J (docs/conventions.md) is ``F_{i-1} Rz(theta_i) Tz(d_i)`` in standard DH and
   ``F_i`` in modified DH. Component ``fx`` is a prismatic row along x_J, ``mx`` a revolute
   row about the line through J's origin along x_J, and so on.
 * The group of joint i is the real row plus one row per component: real row first on the
