@@ -19,7 +19,7 @@ Robot models (DH table -> fictitious extension -> URDF -> Pinocchio)
 Mechanics (loads on a model)
     ExternalLoad, InverseDynamics, ConstraintLoadSolver, JointLoads, StaticAnalysis
         Torques with external loads (eq. 7), constraint loads (eq. 25), statics.
-    Verifier, Check, sine_motion
+    Verifier, Check, sine_motion, embed
         Independent checks: Pinocchio's ``data.f``, replay, subtree balance, the DAE.
 
 Planning (task -> B-spline transcription -> solver -> result)
@@ -66,7 +66,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "mechanics.dynamics": ("InverseDynamics",),
     "mechanics.constraints": ("ConstraintLoadSolver", "JointLoads"),
     "mechanics.statics": ("StaticAnalysis",),
-    "mechanics.verify": ("Verifier", "Check", "sine_motion"),
+    "mechanics.verify": ("Verifier", "Check", "sine_motion", "embed"),
     "planning.task": ("Task", "load_task", "task_from_dict"),
     "planning.planner": ("plan", "PlanResult"),
     "planning.bspline": ("BSplineBasis",),
@@ -114,6 +114,7 @@ __all__ = [
     "__version__",
     "add_fictitious_file",
     "bundled_table",
+    "embed",
     "expand_cases",
     "extend",
     "human_table",
@@ -170,7 +171,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .mechanics.dynamics import InverseDynamics
     from .mechanics.loads import ExternalLoad
     from .mechanics.statics import StaticAnalysis
-    from .mechanics.verify import Check, Verifier, sine_motion
+    from .mechanics.verify import Check, Verifier, embed, sine_motion
     from .models.bundled import bundled_table, model_path, planar_chain
     from .models.human import human_table
     from .planning.bspline import BSplineBasis
