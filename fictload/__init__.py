@@ -53,7 +53,8 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _MODULES: dict[str, tuple[str, ...]] = {
-    "robot.dh": ("DHJoint", "DHTable", "load_table", "save_table", "table_from_dict"),
+    "robot.dh": ("DHJoint", "DHTable"),
+    "robot.dh_io": ("load_table", "save_table", "table_from_dict"),
     "robot.fictitious": ("FictitiousRequest", "parse_request", "extend"),
     "robot.urdf": ("table_to_urdf_string", "write_urdf"),
     "robot.urdf_fictitious": ("add_fictitious_file", "model_with_fictitious"),
@@ -177,7 +178,8 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .planning.outputs import write_outputs
     from .planning.planner import PlanResult, plan
     from .planning.task import Task, load_task, task_from_dict
-    from .robot.dh import DHJoint, DHTable, load_table, save_table, table_from_dict
+    from .robot.dh import DHJoint, DHTable
+    from .robot.dh_io import load_table, save_table, table_from_dict
     from .robot.fictitious import FictitiousRequest, extend, parse_request
     from .robot.joint_terms import JointTerms
     from .robot.loading import load_models

@@ -14,7 +14,8 @@ from pathlib import Path
 from . import __version__
 from .exceptions import FictloadError, UsageError
 from .files import write_text_atomic
-from .robot.dh import DHTable, dump_table, load_table
+from .robot.dh import DHTable
+from .robot.dh_io import dump_table, load_table
 from .robot.fictitious import FictitiousRequest, extend, parse_request
 from .robot.report import format_dh_table, format_limits, format_mapping
 
@@ -85,7 +86,7 @@ def _progress(args: argparse.Namespace):
 def cmd_verify(args: argparse.Namespace) -> int:
     from .mechanics.verify import Verifier, sine_motion
     from .planning.task import load_task, task_models
-    from .robot.dh import read_structured_file
+    from .robot.dh_io import read_structured_file
     from .robot.loading import load_models
 
     path = Path(args.file)

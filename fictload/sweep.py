@@ -522,7 +522,7 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         TaskError: Bad --set or an invalid case (nothing is run).
         SweepError: Bad output folder or scheduler.
     """
-    from .robot.dh import read_structured_file
+    from .robot.dh_io import read_structured_file
 
     task_path = Path(task_path)
     try:

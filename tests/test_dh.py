@@ -19,8 +19,8 @@ from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, poses
 
 from fictload import FictloadError, TableError
-from fictload.robot.dh import (
-    DHTable,
+from fictload.robot.dh import DHTable
+from fictload.robot.dh_io import (
     InertiaWarning,
     dump_table,
     load_table,

@@ -19,7 +19,7 @@ from fictload.models.human import (
     PAPER_FOREARM_LENGTH,
     human_table,
 )
-from fictload.robot.dh import InertiaWarning, load_table, table_from_dict, table_to_dict
+from fictload.robot.dh_io import InertiaWarning, load_table, table_from_dict, table_to_dict
 from fictload.robot.fictitious import FictitiousRequest, extend, reporting_frame
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..robot.dh import DHTable, load_table
+from ..robot.dh import DHTable
+from ..robot.dh_io import load_table
 from ..robot.fictitious import FictitiousRequest
 from ..robot.urdf import table_to_urdf_string
 

@@ -19,9 +19,9 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import ExtensionError, TableError, TaskError
+from ..exceptions import ExtensionError, TableError, TaskError, did_you_mean
 from ..mechanics.loads import ExternalLoad
-from ..robot.dh import _did_you_mean, read_structured_file
+from ..robot.dh_io import read_structured_file
 from ..robot.fictitious import FictitiousRequest, request_from_dict
 from ..robot.loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
 from ..robot.model import RobotModel
@@ -227,7 +227,7 @@ class _TaskReader:
         for key in data:
             if key not in allowed:
                 raise self.fail(f"{fld}.{key}" if fld else str(key),
-                                f"unknown key{_did_you_mean(str(key), sorted(allowed))}")
+                                f"unknown key{did_you_mean(str(key), sorted(allowed))}")
         return data
 
     def number(self, value: Any, fld: str, positive: bool = False) -> float:
@@ -251,7 +251,7 @@ class _TaskReader:
     def choice(self, value: Any, options: Sequence[str], fld: str) -> str:
         if value not in options:
             raise self.fail(fld, f"expected one of {', '.join(options)}, got {value!r}"
-                            f"{_did_you_mean(str(value), options)}")
+                            f"{did_you_mean(str(value), options)}")
         return value
 
     def _model_path(self, text: str) -> Path:

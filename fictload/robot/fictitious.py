@@ -36,14 +36,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..exceptions import ExtensionError
+from ..exceptions import ExtensionError, did_you_mean
 from .dh import (
     COMPONENTS,
     SIDES,
     Constraint,
     DHJoint,
     DHTable,
-    _did_you_mean,
     joint_motion,
     rot_x,
     rot_z,
@@ -103,7 +102,7 @@ def request_from_dict(data: object, where: str = "fictitious") -> FictitiousRequ
     if unknown:
         key = sorted(unknown)[0]
         raise ExtensionError(f"{where}: unknown key '{key}'"
-                             f"{_did_you_mean(key, ['at', 'components', 'frame'])}")
+                             f"{did_you_mean(key, ['at', 'components', 'frame'])}")
     comps = data.get("components") or ()
     if isinstance(comps, str):
         comps = [c.strip() for c in comps.split(",")]
@@ -117,7 +116,7 @@ def _check_words(request: FictitiousRequest) -> None:
         if comp not in COMPONENTS:
             raise ExtensionError(f"unknown component '{comp}' at joint {request.at}; expected "
                                  f"some of {', '.join(COMPONENTS)}"
-                                 f"{_did_you_mean(comp, COMPONENTS)}")
+                                 f"{did_you_mean(comp, COMPONENTS)}")
     if len(set(request.components)) != len(request.components):
         dup = next(c for c in request.components if request.components.count(c) > 1)
         raise ExtensionError(f"component '{dup}' requested twice at joint {request.at}")

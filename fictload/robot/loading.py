@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import ModelError
-from .dh import load_table
+from .dh_io import load_table
 from .fictitious import FictitiousRequest
 from .model import RobotModel, model_from_table
 
