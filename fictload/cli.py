@@ -10,6 +10,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 from . import __version__
 from .exceptions import FictloadError, UsageError
@@ -18,6 +19,7 @@ from .robot.dh import DHTable
 from .robot.dh_io import dump_table, load_table
 from .robot.fictitious import FictitiousRequest, extend, parse_request
 from .robot.report import format_dh_table, format_limits, format_mapping
+from .sweep.report import SUMMARY_HELP
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -191,6 +193,65 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
     return 0
 
 
+def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
+    """Add the ``sweep`` command to the ``fictload`` subparsers; returns its parser."""
+    sw = sub.add_parser(
+        "sweep", help="plan a task for many parameter values, in parallel",
+        description="Plan TASK once per case (combination of --set values) in parallel "
+                    "processes or on a Dask cluster. Writes OUTDIR/case_XXX/ (the plan "
+                    "outputs), cases.json, summary.csv and sweep.png. Exit 0 if every "
+                    "case is optimal, 1 otherwise, 2 on bad input.",
+        epilog=SUMMARY_HELP)
+    sw.add_argument("task", help="task file (YAML)")
+    sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
+                    help="sweep a task field: PATH like loads[0].force[0], duration, "
+                         "torque_limits.j1; VALUES a comma list (-1,-1000) or an inclusive "
+                         "range start:stop:count; repeatable (Cartesian product)")
+    sw.add_argument("--zip", action="store_true",
+                    help="pair the --set lists element by element instead of the product")
+    sw.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    sw.add_argument("--workers", "-j", type=int, metavar="N",
+                    help="local worker processes (default: CPU count; 1: in this process)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on a Dask cluster (tcp://host:port); workers need fictload "
+                         "and the same file system paths")
+    sw.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
+    sw.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    sw.add_argument("--no-check", action="store_true",
+                    help="optimise even if the static feasibility check fails")
+    sw.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    sw.set_defaults(func=cmd_sweep)
+    return sw
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Run ``fictload sweep``; returns 0 (all optimal) or 1 (some not).
+
+    Raises:
+        FictloadError: Bad input (the CLI maps it to exit code 2).
+    """
+    from .sweep import case_label, run_sweep
+
+    result = run_sweep(args.task, args.set, args.output, workers=args.workers,
+                       scheduler=args.scheduler, solver=args.solver,
+                       plots=not args.no_plots, progress=not args.quiet,
+                       combine="zip" if args.zip else "product",
+                       check_first=not args.no_check)
+    for row in result.failed:
+        error = " ".join(str(row["error"]).split())
+        if not error.startswith(row["status"]):
+            error = f"{row['status']}: {error}"
+        print(f"{row['folder']} ({case_label(row['values'])}): {error}")
+    counts: dict[str, int] = {}
+    for row in result.rows:
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    print(f"{len(result.rows)} cases: " + ", ".join(f"{n} {s}" for s, n in counts.items())
+          + f"; wrote {result.summary_csv}, {result.cases_json}"
+          + (f", {result.plot}" if result.plot else "") + f" and {len(result.rows)} case "
+          f"folders in {result.outdir}")
+    return result.exit_code
+
+
 def _add_model_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", help="DH table file (YAML or JSON)")
     parser.add_argument("--strict", action="store_true",
@@ -262,8 +323,6 @@ def build_parser() -> argparse.ArgumentParser:
     ch.add_argument("task", help="task file (YAML)")
     ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
     ch.set_defaults(func=cmd_check)
-
-    from .sweep import add_sweep_parser
 
     add_sweep_parser(sub)
     return parser

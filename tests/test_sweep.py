@@ -17,11 +17,10 @@ import pytest
 import yaml
 
 from fictload import TaskError
+from fictload.cli import add_sweep_parser, cmd_sweep
 from fictload.sweep import (
     SweepParameter,
-    add_sweep_parser,
     case_folder,
-    cmd_sweep,
     expand_cases,
     parse_path,
     parse_set,
