@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -81,9 +81,9 @@ class Orientation:
         tolerance: Allowed angle between them [rad].
     """
 
-    axis: str
     direction: tuple[float, float, float]
-    tolerance: float
+    axis: str = "z"
+    tolerance: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -207,6 +207,12 @@ class Task:
         return replace(self, **changes)
 
 
+def default(cls: type, name: str) -> Any:
+    """The default of dataclass field ``name``: the one place task defaults are written."""
+    spec = next(f for f in fields(cls) if f.name == name)
+    return spec.default_factory() if spec.default is MISSING else spec.default
+
+
 _TASK_KEYS = {"model", "fictitious", "duration", "samples", "quadrature", "spline",
               "rest_to_rest", "cost", "end_effector", "path", "orientation", "loads",
               "torque_limits", "initial_guess", "solver", "constraint_load_limits",
@@ -237,6 +243,17 @@ class _TaskReader:
         if positive and value <= 0:
             raise self.fail(fld, f"expected a positive number, got {value}")
         return float(value)
+
+    def boolean(self, value: Any, fld: str) -> bool:
+        # bool("no") is True: a quoted or misspelt flag must not flip silently.
+        if not isinstance(value, bool):
+            raise self.fail(fld, f"expected true or false, got {value!r}")
+        return value
+
+    def text(self, value: Any, fld: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(fld, f"expected text, got {value!r}")
+        return value
 
     def integer(self, value: Any, fld: str, minimum: int) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
@@ -280,8 +297,10 @@ class _TaskReader:
         if np.linalg.norm(np.diff(points, axis=0), axis=1).min() <= 0:
             raise self.fail("path", "consecutive path points coincide")
         return Path3D(points=points,
-                      timing=self.choice(d.get("timing", "quintic"), TIMINGS, "path.timing"),
-                      tolerance=self.number(d.get("tolerance", 1e-3), "path.tolerance", True))
+                      timing=self.choice(d.get("timing", default(Path3D, "timing")), TIMINGS,
+                                         "path.timing"),
+                      tolerance=self.number(d.get("tolerance", default(Path3D, "tolerance")),
+                                            "path.tolerance", True))
 
     def loads(self, data: Any) -> tuple[ExternalLoad, ...]:
         if not isinstance(data, list):
@@ -305,7 +324,7 @@ class _TaskReader:
         if isinstance(data, str):
             return self.choice(data, COSTS, "cost"), MetabolicCost()
         d = self.keys(data, {"type", "maintenance_heat", "scale", "basal", "smoothing"}, "cost")
-        kind = self.choice(d.get("type", "energy"), COSTS, "cost.type")
+        kind = self.choice(d.get("type", default(Task, "cost")), COSTS, "cost.type")
         heat = d.get("maintenance_heat")
         if heat is not None:
             if not isinstance(heat, list):
@@ -313,9 +332,11 @@ class _TaskReader:
             heat = tuple(self.number(h, "cost.maintenance_heat") for h in heat)
         return kind, MetabolicCost(
             maintenance_heat=heat,
-            scale=self.number(d.get("scale", 1.0), "cost.scale", True),
-            basal=self.number(d.get("basal", 0.0), "cost.basal"),
-            smoothing=self.number(d.get("smoothing", 1e-2), "cost.smoothing", True))
+            scale=self.number(d.get("scale", default(MetabolicCost, "scale")), "cost.scale",
+                              True),
+            basal=self.number(d.get("basal", default(MetabolicCost, "basal")), "cost.basal"),
+            smoothing=self.number(d.get("smoothing", default(MetabolicCost, "smoothing")),
+                                  "cost.smoothing", True))
 
     def torque_limits(self, data: Any) -> tuple[Any, dict[str, TorqueCurve]]:
         if data is None or data == "none":
@@ -347,6 +368,8 @@ class _TaskReader:
                 raise self.fail(key, "required")
         if not isinstance(d["model"], str):
             raise self.fail("model", "expected a file path")
+        if d.get("description") is not None:
+            self.text(d["description"], "description")
         model = self._model_path(d["model"])
         if not model.exists():
             raise self.fail("model", f"file not found: {model}")
@@ -360,14 +383,15 @@ class _TaskReader:
             except ExtensionError as exc:
                 raise self.fail(f"fictitious[{i}]", str(exc)) from None
         spline = self.keys(d.get("spline", {}), {"degree", "control_points"}, "spline")
-        degree = self.integer(spline.get("degree", 3), "spline.degree", 1)
-        ncp = self.integer(spline.get("control_points", 13), "spline.control_points",
-                           degree + 1)
-        samples = self.integer(d.get("samples", 41), "samples", 3)
-        quad = self.choice(d.get("quadrature", "trapezoid"), QUADRATURES, "quadrature")
+        degree = self.integer(spline.get("degree", default(Task, "degree")), "spline.degree", 1)
+        ncp = self.integer(spline.get("control_points", default(Task, "control_points")),
+                           "spline.control_points", degree + 1)
+        samples = self.integer(d.get("samples", default(Task, "samples")), "samples", 3)
+        quad = self.choice(d.get("quadrature", default(Task, "quadrature")), QUADRATURES,
+                           "quadrature")
         if quad == "simpson" and samples % 2 == 0:
             raise self.fail("samples", f"simpson quadrature needs an odd number, got {samples}")
-        cost, metabolic = self.cost(d.get("cost", "energy"))
+        cost, metabolic = self.cost(d.get("cost", default(Task, "cost")))
         ee = d.get("end_effector")
         ee_link, point = None, (0.0, 0.0, 0.0)
         if ee is not None:
@@ -387,11 +411,14 @@ class _TaskReader:
                 raise self.fail("orientation.direction", "must be non-zero")
             direction /= np.linalg.norm(direction)
             orientation = Orientation(
-                self.choice(o.get("axis", "z"), ("x", "y", "z"), "orientation.axis"),
-                tuple(float(x) for x in direction),
-                self.number(o.get("tolerance", 0.01), "orientation.tolerance", True))
-        limits, curves = self.torque_limits(d.get("torque_limits", "model"))
-        guess = d.get("initial_guess", "auto")
+                direction=tuple(float(x) for x in direction),
+                axis=self.choice(o.get("axis", default(Orientation, "axis")), ("x", "y", "z"),
+                                 "orientation.axis"),
+                tolerance=self.number(o.get("tolerance", default(Orientation, "tolerance")),
+                                      "orientation.tolerance", True))
+        limits, curves = self.torque_limits(d.get("torque_limits",
+                                                  default(Task, "torque_limits")))
+        guess = d.get("initial_guess", default(Task, "initial_guess"))
         if guess != "auto":
             g = self.keys(guess, {"start", "end"}, "initial_guess")
             guess = {}
@@ -402,13 +429,17 @@ class _TaskReader:
         solver = self.keys(d.get("solver", {}), {"name", "max_iter", "tolerance",
                                                  "feasibility", "hessian"}, "solver")
         options = SolverOptions(
-            name=self.choice(solver.get("name", "slsqp"), SOLVERS, "solver.name"),
-            max_iter=self.integer(solver.get("max_iter", 200), "solver.max_iter", 1),
-            tolerance=self.number(solver.get("tolerance", 1e-6), "solver.tolerance", True),
-            feasibility=self.number(solver.get("feasibility", 1e-6), "solver.feasibility",
-                                    True),
-            hessian=self.choice(solver.get("hessian", "gauss_newton"), HESSIANS,
-                                "solver.hessian"))
+            name=self.choice(solver.get("name", default(SolverOptions, "name")), SOLVERS,
+                             "solver.name"),
+            max_iter=self.integer(solver.get("max_iter", default(SolverOptions, "max_iter")),
+                                  "solver.max_iter", 1),
+            tolerance=self.number(solver.get("tolerance", default(SolverOptions, "tolerance")),
+                                  "solver.tolerance", True),
+            feasibility=self.number(solver.get("feasibility",
+                                               default(SolverOptions, "feasibility")),
+                                    "solver.feasibility", True),
+            hessian=self.choice(solver.get("hessian", default(SolverOptions, "hessian")),
+                                HESSIANS, "solver.hessian"))
         cl_limits = {}
         for joint, spec in self.keys(d.get("constraint_load_limits", {}),
                                      set(d.get("constraint_load_limits", {}) or {}),
@@ -430,7 +461,9 @@ class _TaskReader:
             model=model, duration=self.number(d["duration"], "duration", True),
             samples=samples, fictitious=tuple(requests), quadrature=quad, degree=degree,
             control_points=ncp,
-            rest_to_rest=bool(d.get("rest_to_rest", True)), cost=cost, metabolic=metabolic,
+            rest_to_rest=self.boolean(d.get("rest_to_rest", default(Task, "rest_to_rest")),
+                                      "rest_to_rest"),
+            cost=cost, metabolic=metabolic,
             end_effector=ee_link, point=point, path=path, orientation=orientation,
             loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
             initial_guess=guess, constraint_load_limits=cl_limits,
