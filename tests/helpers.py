@@ -117,3 +117,14 @@ def extended_q(original: DHTable, extended: DHTable, q: np.ndarray) -> np.ndarra
     for i, joint in enumerate(original.joints):
         out[extended.index(joint.name)] = q[i]
     return out
+
+
+def png_ink(path: Path, size: tuple[int, int]) -> float:
+    """Decode a PNG, check its pixel size (width, height), return the fraction of pixels
+    that are not background white (a blank or failed figure gives ~0)."""
+    import matplotlib.image
+
+    image = matplotlib.image.imread(str(path))
+    assert image.shape[1::-1] == size, f"{path}: {image.shape[1::-1]} pixels, expected {size}"
+    rgb = image[..., :3]
+    return float(np.mean(np.any(rgb < 0.95, axis=-1)))

@@ -18,8 +18,7 @@ from oracles import dh_matrix_modified, dh_matrix_standard, hand_frames
 from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, poses
 
-from fictload import FictloadError, TableError
-from fictload.robot.dh import DHTable
+from fictload import TableError
 from fictload.robot.dh_io import (
     InertiaWarning,
     dump_table,
@@ -189,7 +188,9 @@ def _reject(tmp_path, data, *words, suffix="yaml", strict=False):
     assert str(path) in message, message
     for word in words:
         assert word in message, f"{word!r} not in {message!r}"
-    assert isinstance(info.value, FictloadError)
+    # One line that leads with the file; the error object carries the same context.
+    assert "\n" not in message and message.startswith(f"{path}: "), message
+    assert info.value.source == str(path)
     return info.value
 
 
@@ -453,9 +454,11 @@ def test_pose_strategy_gives_rigid_transforms(pose):
 
 def test_table_is_immutable():
     table = load_table(PLANAR3R)
-    assert isinstance(table, DHTable)
     with pytest.raises(AttributeError):
         table.name = "other"  # type: ignore[misc]
+    with pytest.raises(AttributeError):
+        table.joints[0].theta = 1.0  # type: ignore[misc]
+    assert table.name == "planar3r" and table.joints[0].theta == 0.0
 
 
 # --------------------------------------------------------------------------------------

@@ -13,8 +13,11 @@ import math
 from pathlib import Path
 from typing import Any
 
+import matplotlib.pyplot as plt
 import pytest
 import yaml
+from helpers import png_ink
+from PIL import Image
 
 from fictload import TaskError
 from fictload.cli import add_sweep_parser, cmd_sweep
@@ -29,6 +32,7 @@ from fictload.sweep import (
     run_case,
     run_sweep,
     set_path,
+    sweep_figure,
     validate_cases,
 )
 
@@ -225,8 +229,11 @@ def test_serial_all_optimal_with_plots(task_file: Path, tmp_path: Path,
     result = run_sweep(task_file, ["loads[0].force[0]=-1"], tmp_path / "out", workers=1,
                        progress=False)
     assert result.exit_code == 0 and not result.failed
-    assert result.plot is not None and result.plot.stat().st_size > 0
-    assert (tmp_path / "out" / "case_000" / "torques.png").exists()
+    assert result.plot is not None
+    # 3 panels (cost, peak tau, peak constraint force) of 7 x 2.6 in at 110 dpi
+    assert png_ink(result.plot, (770, 858)) > 0.01
+    torques = tmp_path / "out" / "case_000" / "torques.png"
+    assert png_ink(torques, Image.open(torques).size) > 0.01
     assert result.rows[0]["values"] == {"loads[0].force[0]": -1}
 
 
@@ -262,6 +269,27 @@ def test_plot_sweep_handles_groups_and_failures(tmp_path: Path) -> None:
                      "peak_tau": {"j1": 3.0 * case} if ok else {},
                      "peak_force": {"j2": 2.0 * case} if ok else {}})
     path = plot_sweep(rows, params, tmp_path / "sweep.png")
-    assert path.stat().st_size > 0
+    assert png_ink(path, (770, 858)) > 0.01
+    fig = sweep_figure(rows, params)
+    try:
+        cost, tau, force = fig.axes  # three panels, one x axis: the numeric parameter
+        assert [ax.get_ylabel() for ax in fig.axes] == [
+            "cost", "peak |tau| [N m]", "peak constraint force [N]"]
+        assert force.get_xlabel() == "loads[0].force[0]" and tau.get_xlabel() == ""
+        # one line per value of the other parameter, the failed case a red cross at -10
+        labels = [line.get_label() for line in cost.get_lines()]
+        assert "cost=energy" in labels and "cost=metabolic" in labels
+        assert "not optimal, no trajectory" in labels
+        crosses = [line for line in cost.get_lines() if line.get_marker() == "x"]
+        assert [list(line.get_xdata()) for line in crosses] == [[-10.0]]
+        assert cost.get_yscale() == "linear"  # 1 .. 21: no log scale
+    finally:
+        plt.close(fig)
     path = plot_sweep(rows, [params[1]], tmp_path / "categorical.png")
-    assert path.stat().st_size > 0
+    assert png_ink(path, (770, 858)) > 0.01
+    fig = sweep_figure(rows, [params[1]])
+    try:
+        assert fig.axes[-1].get_xlabel() == "case"  # no numeric parameter: case numbers
+        assert list(fig.axes[-1].get_xticks()) == [0.0, 1.0, 2.0, 3.0]
+    finally:
+        plt.close(fig)

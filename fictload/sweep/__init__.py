@@ -45,7 +45,7 @@ from .grammar import (
     parse_values,
     set_path,
 )
-from .report import SUMMARY_HELP, plot_sweep, summary_table
+from .report import SUMMARY_HELP, plot_sweep, summary_table, sweep_figure
 from .run import SweepResult, case_folder, run_case, run_sweep, validate_cases
 
 __all__ = [
@@ -64,5 +64,6 @@ __all__ = [
     "run_sweep",
     "set_path",
     "summary_table",
+    "sweep_figure",
     "validate_cases",
 ]

@@ -58,12 +58,27 @@ def summary_table(rows: Sequence[Mapping[str, Any]],
 
 def plot_sweep(rows: Sequence[Mapping[str, Any]], params: Sequence[SweepParameter],
                path: Path) -> Path:
-    """``sweep.png``: cost, peak |tau| and peak constraint force against the parameter.
+    """Write ``sweep.png`` (see :func:`sweep_figure`); returns ``path``."""
+    fig = sweep_figure(rows, params)
+    import matplotlib.pyplot as plt
+
+    try:
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+    return path
+
+
+def sweep_figure(rows: Sequence[Mapping[str, Any]], params: Sequence[SweepParameter]) -> Any:
+    """Cost, peak |tau| and peak constraint force against the swept parameter.
 
     The x axis is the first numeric swept parameter (the case number if none is); each
     combination of the other parameters gets its own line. Optimal cases are filled
     markers, other cases with a trajectory hollow red-edged ones, cases without one
     (infeasible by the static check, errors) red crosses on the x axis.
+
+    Returns:
+        The matplotlib figure (one axes per panel); the caller closes it.
     """
     import matplotlib
 
@@ -120,6 +135,4 @@ def plot_sweep(rows: Sequence[Mapping[str, Any]], params: Sequence[SweepParamete
     fig.suptitle(f"sweep: {len(rows)} cases, "
                  f"{sum(r['status'] != 'optimal' for r in rows)} not optimal", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
