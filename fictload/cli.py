@@ -250,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plan", help="plan the optimal motion of a task")
     pl.add_argument("task", help="task file (YAML)")
     pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
-    pl.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
+    pl.add_argument("--solver", choices=("sqp", "slsqp", "ipopt"),
+                    help="override the task's solver")
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     pl.add_argument("--no-check", action="store_true",

@@ -421,14 +421,14 @@ def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
     def second_order(x, y, z):
         return 2.0 * float(residual(x)[0] @ b) * np.eye(3)
 
-    options = SQPOptions(hessian="gauss_newton", kkt_tol=1e-9, max_iter=30)
+    options = SQPOptions(hessian="gauss_newton", tolerance=1e-9, max_iter=30)
     plain = NLPProblem(n=3, residual=residual, constraints=constraints, n_eq=1)
     exact = dataclasses.replace(plain, second_order=second_order)
     slow, fast = solve_sqp(plain, np.zeros(3), options), solve_sqp(exact, np.zeros(3), options)
     assert slow.status == "iteration_limit"
     assert fast.status == "optimal" and fast.iterations <= 8
     assert "N" in "".join(info.hessian for info in fast.history)
-    reference = solve_slsqp(exact, np.zeros(3), SQPOptions(kkt_tol=1e-10))
+    reference = solve_slsqp(exact, np.zeros(3), SQPOptions(tolerance=1e-10))
     np.testing.assert_allclose(fast.x, reference.x, atol=1e-6)
 
 

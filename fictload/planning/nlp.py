@@ -1,7 +1,8 @@
 """Hand a :class:`~fictload.planning.transcription.Transcription` to a solver.
 
-Two back ends solve the same transcription: ``sqp`` (ours, :mod:`fictload.solvers.sqp`, ProxSuite
-QPs) and ``slsqp`` (scipy's SLSQP, the baseline).
+Three back ends solve the same transcription: ``sqp`` (ours, :mod:`fictload.solvers.sqp`,
+ProxSuite QPs), ``slsqp`` (scipy's SLSQP, the baseline) and ``ipopt`` (IPOPT through CasADi,
+the interior-point peer; optional dependency).
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..solvers.ipopt import solve_ipopt
 from ..solvers.problem import IterationInfo, NLPProblem, SQPOptions, SQPResult
 from ..solvers.slsqp import solve_slsqp
 from ..solvers.sqp import solve_sqp
@@ -54,7 +56,7 @@ def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                         options: SolverOptions,
                         progress: Callable[[str], None] | None = None
                         ) -> tuple[SQPResult, list[dict[str, float]]]:
-    """Solve with back end ``name`` (``sqp`` or ``slsqp``) from x0.
+    """Solve with back end ``name`` (``sqp``, ``slsqp`` or ``ipopt``) from x0.
 
     Returns:
         The solver's own result (message prefixed with the back end's name) and one record
@@ -73,8 +75,8 @@ def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
             progress(f"{name}: " + info.format())
 
     hessian = options.hessian if transcription.least_squares else "bfgs"
-    settings = SQPOptions(max_iter=options.max_iter, kkt_tol=options.tolerance,
-                          feas_tol=options.feasibility, hessian=hessian, callback=callback)
-    solve = solve_slsqp if name == "slsqp" else solve_sqp
+    settings = SQPOptions(max_iter=options.max_iter, tolerance=options.tolerance,
+                          feasibility=options.feasibility, hessian=hessian, callback=callback)
+    solve = {"slsqp": solve_slsqp, "ipopt": solve_ipopt}.get(name, solve_sqp)
     result = solve(problem, np.asarray(x0, dtype=float), settings)
     return dataclasses.replace(result, message=f"{name}: {result.message}"), history

@@ -29,7 +29,7 @@ from ..robot.model import RobotModel
 TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
-SOLVERS = ("sqp", "slsqp")
+SOLVERS = ("sqp", "slsqp", "ipopt")
 HESSIANS = ("gauss_newton", "bfgs")
 
 

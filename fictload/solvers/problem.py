@@ -163,8 +163,8 @@ class SQPOptions:
 
     Attributes:
         max_iter: Maximum number of major iterations (steps).
-        kkt_tol: Tolerance on the KKT residual, scaled by ``max(1, ||grad f||_inf)``.
-        feas_tol: Tolerance on the largest absolute constraint violation.
+        tolerance: Tolerance on the KKT residual, scaled by ``max(1, ||grad f||_inf)``.
+        feasibility: Tolerance on the largest absolute constraint violation.
         step_tol: Stop when ``||p||_inf <= step_tol * (1 + ||x||_inf)`` at a feasible point.
         infeasibility_tol: Declare the problem infeasible at an infeasible point when the
             proximal feasibility step ``p_F`` (module docstring), roughly
@@ -207,8 +207,8 @@ class SQPOptions:
     """
 
     max_iter: int = 200
-    kkt_tol: float = 1e-6
-    feas_tol: float = 1e-6
+    tolerance: float = 1e-6
+    feasibility: float = 1e-6
     step_tol: float = 1e-12
     infeasibility_tol: float = 1e-6
     hessian: HessianKind = "bfgs"

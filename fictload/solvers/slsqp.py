@@ -27,7 +27,7 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
                 options: SQPOptions | None = None) -> SQPResult:
     """Solves ``problem`` with ``scipy.optimize.minimize(method="SLSQP")`` for comparison.
 
-    Uses ``options.max_iter`` and ``ftol = 1e-4 * options.kkt_tol``; the Hessian, penalty and
+    Uses ``options.max_iter`` and ``ftol = 1e-4 * options.tolerance``; the Hessian, penalty and
     QP settings do not apply. Two-sided inequalities are split into their finite sides.
     Box multipliers, which SciPy does not return, are recovered from the stationarity
     residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
@@ -76,7 +76,7 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
               for lo, hi in zip(pb.lb, pb.ub, strict=True)]
     raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
                    bounds=bounds, constraints=constraints,
-                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.kkt_tol})
+                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.tolerance})
 
     ev = at(raw.x)
     # SciPy: grad f = sum lambda_i grad g_i with g_i >= 0, i.e. the opposite sign of ours.
@@ -98,13 +98,13 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
     status = statuses.get(int(raw.status), "error")
     kkt = kkt_residual(pb, ev, mult)
-    if (int(raw.status) == 8 and ev.max_violation <= opts.feas_tol
-            and kkt <= opts.kkt_tol):
+    if (int(raw.status) == 8 and ev.max_violation <= opts.feasibility
+            and kkt <= opts.tolerance):
         # "Positive directional derivative for linesearch": SLSQP's line search fails at
         # round-off level at the optimum; seen on a planning test with one BLAS thread
         # only (KKT residual 7e-8). Our own KKT test decides.
         status = "optimal"
-    if status == "optimal" and ev.max_violation > opts.feas_tol:
+    if status == "optimal" and ev.max_violation > opts.feasibility:
         status = "error"
     return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
                      multipliers=mult, kkt_residual=kkt,

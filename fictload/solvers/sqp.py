@@ -217,7 +217,7 @@ class _SQPSolver:
         """Search direction at the current iterate, or None if no QP could be solved."""
         ev, opts = state.ev, self.options
         qp_iterations = 0
-        if ev.max_violation <= opts.feas_tol:
+        if ev.max_violation <= opts.feasibility:
             state.elastic = False
         multipliers_exploded = False
         if not state.elastic:
@@ -246,13 +246,13 @@ class _SQPSolver:
         else:
             # No certificate either way: steer on the elastic QP alone.
             feasibility_length, achievable = np.inf, 0.0
-        if (feasibility.solved and ev.max_violation > opts.feas_tol
+        if (feasibility.solved and ev.max_violation > opts.feasibility
                 and feasibility_length <= opts.infeasibility_tol):
             # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0.
             return self._qp_step(ev, feasibility, True, state.penalty, qp_iterations,
                                  infeasible=True)
 
-        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feas_tol:
+        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feasibility:
             # The linearisation is consistent after all (ProxSuite's infeasibility verdict
             # can be wrong, or we got here by staying elastic): re-solve the regular QP
             # without infeasibility detection.
@@ -301,7 +301,7 @@ class _SQPSolver:
         penalty = min(max(penalty, 1.1 * dual), self.options.max_penalty)
         # The model-based rule only while clearly infeasible: at v ~ 1e-9 it divides by
         # round-off and was seen to push mu to 1e5, which stalls the line search.
-        if (ev.max_violation > self.options.feas_tol
+        if (ev.max_violation > self.options.feasibility
                 and decrease > 1e-14 * max(1.0, ev.violation) and model > 0.0):
             required = model / (0.9 * decrease)
             if required > penalty:
@@ -495,14 +495,14 @@ class _SQPSolver:
             p_norm = float(np.max(np.abs(step.p)))
 
             status, message = None, ""
-            if ev.max_violation <= opts.feas_tol and kkt <= opts.kkt_tol:
+            if ev.max_violation <= opts.feasibility and kkt <= opts.tolerance:
                 status, message = "optimal", "KKT conditions satisfied"
             elif step.infeasible:
                 status, message = "infeasible", (
                     "constraints cannot be satisfied: x is a stationary point of the "
                     "constraint violation")
             elif p_norm <= opts.step_tol * (1.0 + float(np.max(np.abs(ev.x)))):
-                if ev.max_violation <= opts.feas_tol:
+                if ev.max_violation <= opts.feasibility:
                     status, message = "optimal", "step below tolerance at a feasible point"
                 else:
                     status, message = "error", "step below tolerance at an infeasible point"

@@ -1,0 +1,1 @@
+"""Benchmarks behind ``scripts/bench_*.py`` and the records they write (an app layer)."""

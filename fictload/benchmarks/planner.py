@@ -1,0 +1,283 @@
+"""Planner benchmark: our SQP, SciPy's SLSQP and IPOPT on the same transcription.
+
+Every solver runs through :func:`fictload.plan` (``check_first=False``), so all see the
+same transcription, the same initial guess and the same cost scaling; the solvers of one
+case run interleaved, ``repeats`` times, and the record keeps the medians. IPOPT (CasADi's
+``nlpsol`` on our callbacks, :mod:`fictload.solvers.ipopt`) runs twice: with the exact
+Lagrangian Hessian where the problem has one (energy costs) and with its limited-memory
+Hessian, and gets ``ipopt_max_iter`` iterations (the reference should converge).
+The ratio column is solve time over the faster IPOPT run that ended ``optimal``.
+
+The end-to-end part times ``fictload plan TASK --solver sqp -o DIR --no-plots`` as a
+process, split into imports (``python -X importtime``, every top-level import over the
+whole run), setup and solve (the run's ``summary.json``) and the rest (interpreter start,
+task and model files, outputs).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..models.bundled import planar_chain
+from ..planning.planner import plan
+from ..planning.task import Task, load_task
+from ..robot.dh import save_table
+from . import record
+
+TASKS = Path(__file__).resolve().parents[1] / "tasks"
+
+
+@dataclass(frozen=True)
+class Solver:
+    """One solver configuration of the benchmark.
+
+    Attributes:
+        label: Column label.
+        name: ``sqp`` | ``slsqp`` | ``ipopt``.
+        hessian: Task-level Hessian choice, or None for the task's own.
+        ipopt: Whether this is the peer (its iteration cap is raised).
+    """
+
+    label: str
+    name: str
+    hessian: str | None = None
+    ipopt: bool = False
+
+
+SOLVERS = (Solver("sqp", "sqp"), Solver("slsqp", "slsqp"),
+           Solver("ipopt", "ipopt", ipopt=True),
+           Solver("ipopt L-BFGS", "ipopt", hessian="bfgs", ipopt=True))
+
+#: (label, bundled task file) of the benchmark tasks; planar chains are added by length.
+PAPER_TASKS = (("3R 1 N", "planar3r_pull_1N.yaml"),
+               ("3R 10 kN (j1 8700)", "planar3r_pull_10kN_j1_8700.yaml"),
+               ("human energy", "human_lever_pull_energy.yaml"),
+               ("human metabolic", "human_lever_pull.yaml"))
+
+
+def planar_chain_task(links: int, folder: Path) -> Task:
+    """The 3R 1 N task on a planar chain of ``links`` links (no torque limits)."""
+    path = folder / f"planar{links}r.yaml"
+    save_table(planar_chain(links), path)
+    return load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(
+        model=path, end_effector=f"j{links}_link", torque_limits=None)
+
+
+def _configured(task: Task, solver: Solver, ipopt_max_iter: int) -> Task:
+    settings = dataclasses.replace(task.solver, name=solver.name)
+    if solver.hessian is not None:
+        settings = dataclasses.replace(settings, hessian=solver.hessian)
+    if solver.ipopt:
+        settings = dataclasses.replace(settings, max_iter=max(settings.max_iter,
+                                                              ipopt_max_iter))
+    return task.with_changes(solver=settings)
+
+
+def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_iter: int,
+               progress: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
+    """Plans ``task`` with every solver, interleaved, ``repeats`` times."""
+    runs: dict[str, list[dict[str, Any]]] = {s.label: [] for s in solvers}
+    for repeat in range(repeats):
+        for solver in solvers:
+            result = plan(_configured(task, solver, ipopt_max_iter), check_first=False)
+            runs[solver.label].append({
+                "status": result.status, "iterations": result.iterations,
+                "cost": result.cost, "solve_s": result.wall_time,
+                "setup_s": result.setup_time, "n": int(result.solution.x.size)
+                if result.solution is not None else 0})
+            progress(f"  {solver.label:13s} run {repeat + 1}/{repeats}: {result.status}, "
+                     f"{result.iterations} it., cost {result.cost:.8g}, "
+                     f"{result.wall_time:.3f} s")
+    out = {}
+    for label, entries in runs.items():
+        last = entries[-1]
+        out[label] = {**last, "solve_s": statistics.median(e["solve_s"] for e in entries),
+                      "setup_s": statistics.median(e["setup_s"] for e in entries),
+                      "solve_times_s": [e["solve_s"] for e in entries],
+                      "repeatable": len({(e["status"], e["iterations"]) for e in entries}) == 1}
+    peers = [e["solve_s"] for label, e in out.items()
+             if label.startswith("ipopt") and e["status"] == "optimal"]
+    for entry in out.values():
+        entry["ratio_to_ipopt"] = entry["solve_s"] / min(peers) if peers else None
+    return out
+
+
+def _import_seconds(stderr: str) -> float:
+    """Total import time of a ``-X importtime`` run: its top-level imports' cumulative µs."""
+    total = 0
+    for line in stderr.splitlines():
+        match = re.match(r"import time:\s+\d+ \|\s+(\d+) \| (\s*)\S", line)
+        if match and not match.group(2):
+            total += int(match.group(1))
+    return total * 1e-6
+
+
+def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
+    """``fictload plan TASK -o DIR --no-plots`` as a process: total and its split [s]."""
+    script = Path(sys.executable).with_name("fictload")
+    command = [sys.executable, str(script), "plan", str(task_file), "--solver", "sqp",
+               "--no-plots", "-o"]
+    totals, imports, setups, solves, status = [], [], [], [], None
+    for _ in range(repeats):
+        with tempfile.TemporaryDirectory() as out:
+            start = time.perf_counter()
+            subprocess.run([*command, out], capture_output=True, text=True, check=False)
+            totals.append(time.perf_counter() - start)
+            summary = json.loads((Path(out) / "summary.json").read_text())
+            setups.append(summary["setup_time_s"])
+            solves.append(summary["wall_time_s"])
+            status = summary["status"]
+        with tempfile.TemporaryDirectory() as out:
+            run = subprocess.run([sys.executable, "-X", "importtime", *command[1:], out],
+                                 capture_output=True, text=True, check=False)
+            imports.append(_import_seconds(run.stderr))
+    total, imported = statistics.median(totals), statistics.median(imports)
+    setup, solve = statistics.median(setups), statistics.median(solves)
+    return {"status": status, "total_s": total, "import_s": imported, "setup_s": setup,
+            "solve_s": solve, "rest_s": total - imported - setup - solve,
+            "totals_s": totals}
+
+
+class BusyProcess:
+    """A competing CPU-bound process for the duration of a ``with`` block."""
+
+    def __enter__(self) -> BusyProcess:
+        self._process = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+        time.sleep(0.2)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._process.kill()
+        self._process.wait()
+
+
+def under_load(task: Task, solvers: Sequence[Solver], repeats: int,
+               ipopt_max_iter: int) -> dict[str, dict[str, float]]:
+    """Median solve time of each solver alone and beside one busy process."""
+    out: dict[str, dict[str, float]] = {}
+    quiet = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
+    with BusyProcess():
+        busy = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
+    for label in quiet:
+        out[label] = {"quiet_s": quiet[label]["solve_s"], "busy_s": busy[label]["solve_s"],
+                      "same_result": (quiet[label]["iterations"], quiet[label]["status"])
+                      == (busy[label]["iterations"], busy[label]["status"])}
+    return out
+
+
+def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
+        tasks: Sequence[str] | None = None, ipopt_max_iter: int = 3000,
+        e2e_tasks: Sequence[str] = ("3R 1 N", "human energy"), e2e_repeats: int = 3,
+        load: bool = True, progress: Callable[[str], None] = print) -> dict[str, Any]:
+    """Runs the whole benchmark and returns the record (see :func:`markdown`).
+
+    Args:
+        repeats: Interleaved repeats of the 3R and planar-chain cases.
+        slow_repeats: Repeats of the human cases.
+        chains: Planar chain lengths.
+        tasks: Labels of :data:`PAPER_TASKS` to run (default: all).
+        ipopt_max_iter: IPOPT's iteration cap.
+        e2e_tasks: Labels of the tasks timed end to end.
+        e2e_repeats: Process runs per end-to-end task.
+        load: Also time the 3R 1 N solves beside a busy process.
+    """
+    data: dict[str, Any] = {**record.header(), "solvers": [s.label for s in SOLVERS],
+                            "ipopt_max_iter": ipopt_max_iter, "cases": {},
+                            "end_to_end": {}, "under_load": {}}
+    files = {label: TASKS / file for label, file in PAPER_TASKS}
+    chosen = [label for label, _ in PAPER_TASKS if tasks is None or label in tasks]
+    with tempfile.TemporaryDirectory() as tmp:
+        cases = [(label, load_task(files[label])) for label in chosen]
+        cases += [(f"planar {k}R", planar_chain_task(k, Path(tmp))) for k in chains]
+        for label, task in cases:
+            progress(f"{label}:")
+            count = slow_repeats if label.startswith("human") else repeats
+            data["cases"][label] = solve_case(task, SOLVERS, count, ipopt_max_iter, progress)
+    for label in e2e_tasks:
+        progress(f"end to end: {label}")
+        data["end_to_end"][label] = end_to_end(files[label], e2e_repeats)
+    if load:
+        progress("3R 1 N beside a busy process")
+        data["under_load"]["3R 1 N"] = under_load(load_task(files["3R 1 N"]), SOLVERS,
+                                                  repeats, ipopt_max_iter)
+    return data
+
+
+def _number(value: float | None, digits: str = ".3f") -> str:
+    return "–" if value is None else format(value, digits)
+
+
+def markdown(data: dict[str, Any]) -> str:
+    """The record as Markdown tables."""
+    lines = ["# Planner benchmark", "",
+             "Generated by `scripts/bench_planner.py` (do not edit by hand).", "",
+             record.describe(data), "",
+             "## Solve (solver wall time, median of interleaved repeats)", "",
+             "Same transcription, guess and cost scaling for every solver. *vs IPOPT*: solve "
+             "time over the faster IPOPT run that ended optimal (< 1: faster than IPOPT). "
+             f"IPOPT's iteration cap: {data['ipopt_max_iter']}.", "",
+             "| task | n | solver | status | iterations | cost | solve [s] | vs IPOPT | "
+             "setup [s] |", "|---|---|---|---|---|---|---|---|---|"]
+    for task, solvers in data["cases"].items():
+        for label, e in solvers.items():
+            lines.append(f"| {task} | {e['n']} | {label} | {e['status']} | {e['iterations']} "
+                         f"| {e['cost']:.8g} | {e['solve_s']:.3f} | "
+                         f"{_number(e['ratio_to_ipopt'], '.2f')} | {e['setup_s']:.2f} |")
+    if data["end_to_end"]:
+        lines += ["", "## End to end: `fictload plan TASK --solver sqp -o DIR --no-plots`", "",
+                  "| task | status | total [s] | imports [s] | setup [s] | solve [s] | rest [s] |",
+                  "|---|---|---|---|---|---|---|"]
+        for task, e in data["end_to_end"].items():
+            lines.append(f"| {task} | {e['status']} | {e['total_s']:.2f} | {e['import_s']:.2f} "
+                         f"| {e['setup_s']:.2f} | {e['solve_s']:.2f} | {e['rest_s']:.2f} |")
+    if data["under_load"]:
+        lines += ["", "## Beside one busy process (solve [s], median)", "",
+                  "| task | solver | alone | beside a busy process | same status and "
+                  "iterations |", "|---|---|---|---|---|"]
+        for task, solvers in data["under_load"].items():
+            for label, e in solvers.items():
+                lines.append(f"| {task} | {label} | {e['quiet_s']:.3f} | {e['busy_s']:.3f} | "
+                             f"{'yes' if e['same_result'] else 'no'} |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Command line of ``scripts/bench_planner.py``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--slow-repeats", type=int, default=1,
+                        help="repeats of the human cases")
+    parser.add_argument("--chains", default="10", help="planar chain lengths, e.g. 5,10")
+    parser.add_argument("--tasks", default=None,
+                        help="comma-separated task labels (default: all): "
+                        + ", ".join(label for label, _ in PAPER_TASKS))
+    parser.add_argument("--e2e", default="3R 1 N,human energy",
+                        help="tasks timed end to end ('' for none)")
+    parser.add_argument("--no-load", action="store_true", help="skip the busy-process pass")
+    parser.add_argument("--ipopt-max-iter", type=int, default=3000)
+    parser.add_argument("--output", default=None, help="record folder (default benchmarks/)")
+    parser.add_argument("--name", default="planner", help="record name")
+    args = parser.parse_args(argv)
+    data = run(repeats=args.repeats, slow_repeats=args.slow_repeats,
+               chains=[int(c) for c in args.chains.split(",") if c],
+               tasks=args.tasks.split(",") if args.tasks else None,
+               ipopt_max_iter=args.ipopt_max_iter,
+               e2e_tasks=[t for t in args.e2e.split(",") if t], load=not args.no_load)
+    text = markdown(data)
+    paths = record.write(args.name, data, text,
+                         Path(args.output) if args.output else None)
+    print(text)
+    print("wrote " + ", ".join(map(str, paths)))
