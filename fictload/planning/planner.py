@@ -24,6 +24,7 @@ from ..mechanics.constraints import ConstraintLoadSolver, JointLoads
 from ..mechanics.statics import Margin, StaticAnalysis
 from ..robot.model import RobotModel
 from ..solvers.problem import SQPResult
+from ..solvers.threads import single_threaded
 from .bspline import BSplineBasis
 from .task import Task, load_task, task_models
 from .transcription import Transcription
@@ -278,6 +279,7 @@ def fit_control_points(transcription: Transcription, q: np.ndarray) -> np.ndarra
 # ------------------------------------------------------------------ planning
 
 
+@single_threaded
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None) -> PlanResult:
     """Plan the optimal motion of a task.

@@ -31,6 +31,7 @@ from .problem import (
     evaluate,
     kkt_residual,
 )
+from .threads import single_threaded
 
 #: IPOPT return statuses and what they mean here (others: "error").
 _STATUSES: dict[str, Status] = {
@@ -160,6 +161,7 @@ def _callback_class(casadi):
     return NumpyCallback
 
 
+@single_threaded
 def solve_ipopt(problem: NLPProblem, x0: np.ndarray, options: SQPOptions | None = None,
                 *, exact_hessian: bool | None = None) -> SQPResult:
     """Solves ``problem`` with IPOPT (CasADi's ``nlpsol``), the interior-point peer.

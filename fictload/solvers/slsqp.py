@@ -17,12 +17,14 @@ from .problem import (
     evaluate,
     kkt_residual,
 )
+from .threads import single_threaded
 
 # --------------------------------------------------------------------------------------
 # SciPy SLSQP baseline
 # --------------------------------------------------------------------------------------
 
 
+@single_threaded
 def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
                 options: SQPOptions | None = None) -> SQPResult:
     """Solves ``problem`` with ``scipy.optimize.minimize(method="SLSQP")`` for comparison.

@@ -57,6 +57,7 @@ from .problem import (
 )
 from .qp import BIG as _BIG
 from .qp import DenseQP, QPSolution
+from .threads import single_threaded
 
 # --------------------------------------------------------------------------------------
 # QP subproblems
@@ -554,6 +555,7 @@ class _SQPSolver:
                          message=message, n_evaluations=state.n_evaluations)
 
 
+@single_threaded
 def solve_sqp(problem: NLPProblem, x0: np.ndarray,
               options: SQPOptions | None = None) -> SQPResult:
     """Solves ``problem`` with the SQP method described in the module docstring.
