@@ -34,6 +34,7 @@ Multiplier sign convention (ProxSuite's)::
 
 from __future__ import annotations
 
+import functools
 import sys
 import types
 from dataclasses import dataclass
@@ -41,17 +42,20 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def _import_portable_proxsuite() -> types.ModuleType:
-    """ProxSuite, with its portable build rather than the AVX2 / AVX-512 ones.
+@functools.cache
+def portable_proxsuite() -> types.ModuleType:
+    """ProxSuite's ``proxqp`` module, from its portable build rather than the AVX2/AVX-512 ones.
 
-    The vectorised builds were measured to be non-repeatable: the same QP solved twice in
-    fresh objects gave answers differing in the last bits (their results depend on where
-    the solver's work arrays land in memory; not threads: OMP_NUM_THREADS=1 changes
-    nothing), so SQP runs of a 234-variable human task drifted apart after a few
-    iterations. The portable build gave identical bits on every solve, at ~1.3-1.6x the
-    time per ProxSuite iteration. ``proxsuite/__init__`` picks its build through
-    ``proxsuite.instructionset``; a stand-in answering "no AVX" steers it. If ProxSuite
-    was imported before fictload, its choice stands (see :data:`PORTABLE`).
+    Called by :class:`DenseQP` before its first QP (importing this module has no side
+    effect). The vectorised builds are not repeatable: the same QP solved twice in fresh
+    objects gave answers differing in the last bits (their results depend on where the
+    solver's work arrays land in memory; not on threads), so SQP runs of a 234-variable
+    human task drifted apart after a few iterations. The portable build gives identical
+    bits on every solve, at a somewhat higher time per ProxSuite iteration
+    (``benchmarks/``). ``proxsuite/__init__`` picks its build through
+    ``proxsuite.instructionset``; for the duration of the import a stand-in answering
+    "no AVX" steers it. If ProxSuite was imported before (by the user), its choice
+    stands: :func:`is_portable` tells which build is in use.
     """
     if "proxsuite" not in sys.modules:
         shim = types.ModuleType("proxsuite.instructionset")
@@ -61,15 +65,16 @@ def _import_portable_proxsuite() -> types.ModuleType:
             import proxsuite  # noqa: F401  (registers itself in sys.modules)
         finally:
             del sys.modules["proxsuite.instructionset"]
-    return sys.modules["proxsuite"]
+    # ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
+    return sys.modules["proxsuite"].proxqp
 
 
-_proxsuite = _import_portable_proxsuite()
-# ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
-_proxqp = _proxsuite.proxqp
-#: Whether the repeatable (portable) ProxSuite build is in use.
-PORTABLE = getattr(getattr(_proxsuite, "_submodule", None), "__name__", "").endswith(
-    "proxsuite_pywrap")
+def is_portable() -> bool:
+    """Whether the repeatable (portable) ProxSuite build is the one in use."""
+    portable_proxsuite()
+    submodule = getattr(sys.modules["proxsuite"], "_submodule", None)
+    return getattr(submodule, "__name__", "").endswith("proxsuite_pywrap")
+
 
 # ProxSuite must never see infinities; this stands in for them.
 BIG = 1e20
@@ -135,13 +140,14 @@ class DenseQP:
         self.screening = screening
         self.max_radius = max_radius
         self._identity = np.eye(n)
+        self._proxqp = portable_proxsuite()
         # Memory of the last successful solve: multipliers of every row and its step length.
         self._y: np.ndarray | None = None
         self._z = np.zeros(n_in + n)
         self._step = np.inf
 
     def _new_qp(self, rows: int):
-        qp = _proxqp.dense.QP(self.n, self.n_eq, rows)
+        qp = self._proxqp.dense.QP(self.n, self.n_eq, rows)
         settings = qp.settings
         settings.eps_abs = self.tol
         settings.eps_rel = 0.0
@@ -175,7 +181,7 @@ class DenseQP:
         ProxSuite's stopping test covers the primal and dual residuals only; after a warm
         start it was seen to stop at ``x`` 2e-4 inside a bound whose multiplier was 2.
         """
-        if results.info.status != _proxqp.PROXQP_SOLVED:
+        if results.info.status != self._proxqp.PROXQP_SOLVED:
             return False
         z = np.asarray(results.z)
         values = G @ np.asarray(results.x)
@@ -214,10 +220,10 @@ class DenseQP:
             qp.init(H, g, A, b, rows, low, high)
             warm = self._y is not None
             if warm:
-                qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
+                qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START
                 qp.solve(x, y, z[work])
                 iterations += int(qp.results.info.iter)
-            certified = warm and qp.results.info.status == _proxqp.PROXQP_PRIMAL_INFEASIBLE
+            certified = warm and qp.results.info.status == self._proxqp.PROXQP_PRIMAL_INFEASIBLE
             # A warm infeasibility certificate stands (the SQP double-checks infeasible
             # linearisations itself): a cold re-run after one once took 38000 iterations
             # (150 s, 260 variables) to end at the cap. A warm run that stopped at the cap
@@ -225,13 +231,14 @@ class DenseQP:
             # iterations.
             if not certified and (
                     not warm or not self._complementary(qp.results, rows, low, high)):
-                if warm and qp.results.info.status != _proxqp.PROXQP_SOLVED:
+                if warm and qp.results.info.status != self._proxqp.PROXQP_SOLVED:
                     qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
-                qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                guess = self._proxqp.InitialGuess
+                qp.settings.initial_guess = guess.EQUALITY_CONSTRAINED_INITIAL_GUESS
                 qp.solve()
                 iterations += int(qp.results.info.iter)
             results = qp.results
-            solved = results.info.status == _proxqp.PROXQP_SOLVED
+            solved = results.info.status == self._proxqp.PROXQP_SOLVED
             x, y = np.array(results.x), np.array(results.y)
             z = np.zeros(self.n_in + self.n)
             z[work] = results.z
