@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from fictload import bundled_table, load_task, model_from_table, plan, write_outputs
-from fictload.planning.transcription import ancestry, point_hessian
+from fictload.planning.kinematics import ancestry, point_hessian
 
 TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 

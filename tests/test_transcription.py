@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fictload.planning.planner import effort_limits, fit_control_points, measure_violations
+from fictload.planning.guess import fit_control_points
+from fictload.planning.planner import effort_limits, measure_violations
 from fictload.planning.task import task_from_dict, task_models
 from fictload.planning.transcription import Transcription
 

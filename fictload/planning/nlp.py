@@ -14,8 +14,9 @@ import numpy as np
 from ..solvers.problem import IterationInfo, NLPProblem, SQPOptions, SQPResult
 from ..solvers.slsqp import solve_slsqp
 from ..solvers.sqp import solve_sqp
+from .constraint_kinds import BIG
 from .task import SolverOptions
-from .transcription import BIG, Transcription
+from .transcription import Transcription
 
 
 def to_nlp(tr: Transcription) -> NLPProblem:

@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 
 from ..files import write_text_atomic
+from .costs import cost_rate, maintenance_heat
 from .planner import PlanResult, effort_limits
-from .transcription import maintenance_heat, smooth_abs
 
 DENSE_POINTS = 201
 
@@ -37,13 +37,8 @@ def report_times(result: PlanResult, dense: int = DENSE_POINTS) -> tuple[np.ndar
 def energy_rate(result: PlanResult, tau: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """The cost integrand over real joints at each time, shape (N,)."""
     real = result.robot.real_indices
-    if result.task.cost == "metabolic":
-        spec = result.task.metabolic
-        heat = maintenance_heat(result.task, effort_limits(result.task, result.robot)[real])
-        power = smooth_abs(tau[:, real] * qd[:, real], spec.smoothing)[0]
-        hold = smooth_abs(tau[:, real], spec.smoothing)[0]
-        return (power + heat * hold).sum(axis=1) + spec.basal
-    return (tau[:, real] ** 2).sum(axis=1)
+    heat = maintenance_heat(result.task, effort_limits(result.task, result.robot)[real])
+    return cost_rate(result.task, heat, tau[:, real], qd[:, real])
 
 
 def summary(result: PlanResult) -> dict:

@@ -12,17 +12,16 @@ At the N time samples ``t_k`` (endpoints included): ``q = B0 P``, ``q' = B1 P``,
 ``d tau_k / d P[c, j] = dtau/dq[:, j] B0[k, c] + dtau/dq'[:, j] B1[k, c] +
 dtau/dq''[:, j] B2[k, c]``.
 
-Cost (real joints only): ``energy`` = integral of sum tau_i^2 (trapezoid or Simpson
-weights), or ``metabolic`` (eq. 12, smoothed absolute values). Constraints, all scaled
-to be O(1): torque limits ``|tau_i| / tau_max_i <= 1`` (or torque–speed curves, eq.
-14), path ``|x(q) - path(t)|^2 / eps^2 <= 1`` (eq. 16), orientation, constraint-load
-limits, joint limits as control-point bounds (convex hull), rest-to-rest as linear
-equalities on the first and last two control points.
+Cost (real joints only, integrands in :mod:`fictload.planning.costs`): ``energy`` =
+integral of sum tau_i^2 (trapezoid or Simpson weights), or ``metabolic`` (eq. 12,
+smoothed absolute values). Constraints, all scaled to be O(1), one object per kind
+(:mod:`fictload.planning.constraint_kinds`): torque limits ``|tau_i| / tau_max_i <= 1``
+(or torque–speed curves, eq. 14), the path tube (eq. 16), orientation, constraint-load
+bounds, rest-to-rest as linear equalities on the first and last two control points; joint
+limits are control-point bounds (convex hull).
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -31,60 +30,22 @@ from ..exceptions import TaskError
 from ..mechanics.dynamics import InverseDynamics
 from ..robot.model import RobotModel
 from .bspline import BSplineBasis, quadrature_weights
+from .constraint_kinds import (
+    BIG,
+    ConstraintKind,
+    ConstraintLoadBounds,
+    Orientation,
+    PathTube,
+    RestToRest,
+    RowName,
+    Rows,
+    TorqueLimits,
+    TorqueSpeedCurves,
+)
+from .costs import maintenance_heat, metabolic_rate
+from .evaluation import Evaluation
+from .kinematics import ancestry, cross
 from .task import Task
-
-BIG = 1e20  # "no bound" for the solvers (ProxSuite wants finite numbers)
-
-
-def smooth_abs(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
-    """``sqrt(x^2 + s^2) - s`` and its derivative: |x| without the kink at 0."""
-    root = np.sqrt(x * x + s * s)
-    return root - s, x / root
-
-
-def smooth_pos(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
-    """``max(x, 0)`` smoothed as ``(x + sqrt(x^2 + s^2)) / 2`` and its derivative."""
-    root = np.sqrt(x * x + s * s)
-    return 0.5 * (x + root), 0.5 * (1.0 + x / root)
-
-
-@dataclass(frozen=True, eq=False)
-class Evaluation:
-    """Everything computed at one x (shared by cost and constraints).
-
-    Attributes:
-        x: The point, shape (n,).
-        q, v, a: Joint trajectories at the samples, each (N, nv).
-        tau: Torques at the samples, (N, nv).
-        dtau: d tau / d x for the rows the problem uses, (N, n_rows, n).
-        rows: Velocity indices of those rows, (n_rows,).
-        position: End-effector point at the samples [m], (N, 3), or None.
-        dposition: Its Jacobian w.r.t. x, (N, 3, n), or None.
-        axis: End-effector orientation axis in world, (N, 3), or None.
-        daxis: Its Jacobian w.r.t. x, (N, 3, n), or None.
-        twists: World joint Jacobians ``data.J`` at the samples, (N, 6, nv), or None.
-    """
-
-    x: np.ndarray
-    q: np.ndarray
-    v: np.ndarray
-    a: np.ndarray
-    tau: np.ndarray
-    dtau: np.ndarray
-    rows: np.ndarray
-    position: np.ndarray | None
-    dposition: np.ndarray | None
-    axis: np.ndarray | None
-    daxis: np.ndarray | None
-    twists: np.ndarray | None = None
-
-    def positions(self, indices) -> list[int]:
-        """Where velocity indices sit among ``rows`` (i.e. along ``dtau``'s axis 1)."""
-        return [int(np.flatnonzero(self.rows == i)[0]) for i in indices]
-
-    def torque_jacobian(self, index: int) -> np.ndarray:
-        """d tau_index / d x at every sample, (N, n)."""
-        return self.dtau[:, self.positions([index])[0]]
 
 
 class Transcription:
@@ -129,14 +90,42 @@ class Transcription:
             self.path_basis, self.path_half_width = self._path_basis()
         if task.orientation is not None:
             self.orientation_basis = self._orientation_basis()
-        # Inequality rows of each (kind, joint) block, in order, from the one description
-        # of the layout; torque rows come first, the path rows follow them.
-        blocks: dict[tuple[str, str], list[int]] = {}
-        for row, (kind, joint, _) in enumerate(self.constraint_names()):
-            blocks.setdefault((kind, joint), []).append(row)
-        self._blocks = {key: np.array(rows) for key, rows in blocks.items()}
-        self._path_rows_start = sum(len(rows) for (kind, _), rows in self._blocks.items()
-                                    if kind.startswith("torque"))
+        self.kinds = self._constraint_kinds()
+        self.rest_to_rest = RestToRest([robot.names[i] for i in self.free], self.nc) \
+            if task.rest_to_rest else None
+        # Each kind's rows, from its own names: the one description of the layout.
+        self._names: list[RowName] = []
+        self._slices: list[slice] = []
+        for kind in self.kinds:
+            names = kind.names()
+            self._slices.append(slice(len(self._names), len(self._names) + len(names)))
+            self._names += names
+
+    def _constraint_kinds(self) -> list[ConstraintKind]:
+        """The inequality kinds in row order: torques, torque–speed curves, path,
+        orientation, constraint-load bounds (those the task has)."""
+        task, robot, N = self.task, self.robot, len(self.times)
+        kinds: list[ConstraintKind] = []
+        if len(self.limited):
+            kinds.append(TorqueLimits([robot.names[i] for i in self.limited], self.limited,
+                                      self.effort[self.limited], N))
+        if self.curve_rows:
+            kinds.append(TorqueSpeedCurves(
+                [(robot.names[i], i, curve) for i, curve in
+                 zip(self.curve_rows, task.torque_curves.values(), strict=True)],
+                self.B1, self.free))
+        if task.path is not None:
+            kinds.append(PathTube(task.path, self.path_points, self.path_basis,
+                                  self.path_half_width, self.B0, self.free, self._ancestors))
+        if task.orientation is not None:
+            kinds.append(Orientation(np.array(task.orientation.direction),
+                                     task.orientation.tolerance, self.orientation_basis, N))
+        bounds = [(joint, kind, self._load_component_rows(joint, kind), limit)
+                  for joint, spec in task.constraint_load_limits.items()
+                  for kind, limit in spec.items()]
+        if bounds:
+            kinds.append(ConstraintLoadBounds(bounds, N))
+        return kinds
 
     # ---------------------------------------------------------------- variables
 
@@ -157,17 +146,10 @@ class Transcription:
         return np.maximum(lower, -BIG), np.minimum(upper, BIG)
 
     def linear_equalities(self) -> tuple[np.ndarray, np.ndarray]:
-        """Rest-to-rest rows ``A x = 0``: P1 = P0 and P_{nc-1} = P_{nc-2}; A (m, n)."""
-        if not self.task.rest_to_rest:
+        """Rest-to-rest rows ``A x = 0`` (:class:`RestToRest`); A (m, n)."""
+        if self.rest_to_rest is None:
             return np.zeros((0, self.n)), np.zeros(0)
-        nf = len(self.free)
-        rows = []
-        for first, second in ((0, 1), (self.nc - 2, self.nc - 1)):
-            for j in range(nf):
-                row = np.zeros(self.n)
-                row[first * nf + j], row[second * nf + j] = -1.0, 1.0
-                rows.append(row)
-        return np.array(rows), np.zeros(len(rows))
+        return self.rest_to_rest.matrix()
 
     # ---------------------------------------------------------------- evaluation
 
@@ -217,9 +199,9 @@ class Transcription:
         pos = origin + lever
         linear, angular = np.swapaxes(jac[:, :3], 1, 2), np.swapaxes(jac[:, 3:], 1, 2)
         # Velocity of a point offset by `lever` from the frame origin: v + w x lever.
-        jac_p = np.swapaxes(linear + _cross(angular, lever[:, None]), 1, 2)
+        jac_p = np.swapaxes(linear + cross(angular, lever[:, None]), 1, 2)
         axis = rotation @ local_axis
-        jac_w = np.swapaxes(_cross(angular, axis[:, None]), 1, 2)  # d(R a) = w x (R a)
+        jac_w = np.swapaxes(cross(angular, axis[:, None]), 1, 2)  # d(R a) = w x (R a)
         return pos, jac_p, axis, jac_w, twists
 
     # ---------------------------------------------------------------- cost
@@ -265,19 +247,14 @@ class Transcription:
         e, spec = self.evaluate(x), self.task.metabolic
         real = self.real
         idx = e.positions(real)
-        tau, vel = e.tau[:, real], e.v[:, real]
-        heat = self.maintenance_heat()
-        power, dpower = smooth_abs(tau * vel, spec.smoothing)
-        hold, dhold = smooth_abs(tau, spec.smoothing)
+        rate, drate_tau, drate_v = metabolic_rate(e.tau[:, real], e.v[:, real],
+                                                  self.maintenance_heat(), spec.smoothing)
         w = self.weights[:, None] * self.cost_scale
-        value = float(np.sum(w * (power + heat * hold))) + \
-            spec.basal * self.task.duration * self.cost_scale
+        value = float(np.sum(w * rate)) + spec.basal * self.task.duration * self.cost_scale
         # d/dx: through tau (dtau) and through q' (B1 on the joint's own columns).
-        coef_tau = w * (dpower * vel + heat * dhold)
-        grad = np.einsum("ki,kin->n", coef_tau, e.dtau[:, idx])
-        coef_v = w * dpower * tau  # (N, n_real)
+        grad = np.einsum("ki,kin->n", w * drate_tau, e.dtau[:, idx])
         nf = len(self.free)
-        dv = np.einsum("ki,kc->ci", coef_v, self.B1)  # (nc, n_real) on own columns
+        dv = np.einsum("ki,kc->ci", w * drate_v, self.B1)  # (nc, n_real) on own columns
         grad += dv.reshape(-1) if nf == len(real) else _scatter(dv, real, self.free)
         return value, grad
 
@@ -287,100 +264,16 @@ class Transcription:
 
     # ---------------------------------------------------------------- constraints
 
-    def constraint_names(self) -> list[tuple[str, str, int]]:
+    def constraint_names(self) -> list[RowName]:
         """(kind, joint or '', sample index) of every inequality row, in order."""
-        names: list[tuple[str, str, int]] = []
-        n = len(self.times)
-        for i in self.limited:
-            names += [("torque", self.robot.names[i], k) for k in range(n)]
-        for i in self.curve_rows:
-            names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
-            names += [("torque_speed", self.robot.names[i], k) for k in range(n)]
-        if self.task.path is not None:
-            names += [("path", "", k) for k in range(n) for _ in self.path_basis]
-            if self.task.path.timing == "free":
-                names += [("path", "", k) for k in range(n)]
-        if self.task.orientation is not None:
-            names += [("orientation", "", k) for k in range(n) for _ in self.orientation_basis]
-            names += [("orientation", "", k) for k in range(n)]
-        for joint, spec in self.task.constraint_load_limits.items():
-            for kind in spec:
-                names += [(f"constraint_{kind}", joint, k) for k in range(n)]
-        return names
+        return list(self._names)
 
     def inequalities(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                    np.ndarray]:
         """Scaled inequality constraints ``l <= c(x) <= u``: (c, J, l, u)."""
         e = self.evaluate(x)
-        c, jac, lo, hi = [], [], [], []
-
-        def add(value, grad, lower, upper):
-            c.append(value)
-            jac.append(grad)
-            lo.append(np.broadcast_to(lower, value.shape))
-            hi.append(np.broadcast_to(upper, value.shape))
-
-        for i in self.limited:
-            scale = 1.0 / self.effort[i]
-            add(e.tau[:, i] * scale, e.torque_jacobian(i) * scale, -1.0, 1.0)
-        for joint, curve in self.task.torque_curves.items():
-            i = self.robot.velocity_index(joint)
-            smooth = 1e-3 * curve.speed
-            up, dup = smooth_pos(e.v[:, i], smooth)
-            down, ddown = smooth_pos(-e.v[:, i], smooth)
-            dvel = self._velocity_jacobian(i)
-            dtau = e.torque_jacobian(i) / curve.stall
-            add(e.tau[:, i] / curve.stall + up / curve.speed,
-                dtau + (dup / curve.speed)[:, None] * dvel, -BIG, 1.0)
-            add(-e.tau[:, i] / curve.stall + down / curve.speed,
-                -dtau - (ddown / curve.speed)[:, None] * dvel, -BIG, 1.0)
-        path = self.task.path
-        if path is not None:
-            # Eq. 16's ball |x - path| <= eps through its inscribed box along the directions
-            # the end effector can move in (components within eps / sqrt(m)): a squared-norm
-            # row has a vanishing gradient on the path and curvature 2 / eps^2, which
-            # Gauss–Newton steps cannot see; the box linearises like the kinematics.
-            basis, half = self.path_basis, self.path_half_width
-            if path.timing == "free":
-                start, end = path.points[0], path.points[-1]
-                length = float(np.linalg.norm(end - start))
-                rel = e.position - start
-                add((rel @ basis.T).reshape(-1) / half,
-                    np.einsum("mi,kin->kmn", basis, e.dposition).reshape(-1, self.n) / half,
-                    -1.0, 1.0)
-                axis = (end - start) / length
-                slack = half / length
-                low = np.zeros(len(rel))
-                high = np.ones(len(rel))
-                low[0], high[0], low[-1], high[-1] = -slack, slack, 1.0 - slack, 1.0 + slack
-                add(rel @ axis / length, np.einsum("i,kin->kn", axis, e.dposition) / length,
-                    low, high)
-            else:
-                diff = e.position - self.path_points
-                add((diff @ basis.T).reshape(-1) / half,
-                    np.einsum("mi,kin->kmn", basis, e.dposition).reshape(-1, self.n) / half,
-                    -1.0, 1.0)
-        orient = self.task.orientation
-        if orient is not None:
-            # The axis stays in a cone of half-angle tol around d: its components across d
-            # within sin(tol) / sqrt(m), and it points along d, not against it.
-            basis, half = self.orientation_basis, np.sin(orient.tolerance)
-            half /= np.sqrt(max(len(basis), 1))
-            add((e.axis @ basis.T).reshape(-1) / half,
-                np.einsum("mi,kin->kmn", basis, e.daxis).reshape(-1, self.n) / half, -1.0, 1.0)
-            direction = np.array(orient.direction)
-            add(e.axis @ direction, np.einsum("i,kin->kn", direction, e.daxis), 0.0, BIG)
-        for joint, spec in self.task.constraint_load_limits.items():
-            for kind, limit in spec.items():
-                rows = self._load_component_rows(joint, kind)
-                ridx = e.positions(rows)
-                vals = e.tau[:, rows]
-                add(np.sum(vals**2, axis=1) / limit**2,
-                    2.0 * np.einsum("ki,kin->kn", vals, e.dtau[:, ridx]) / limit**2, -BIG, 1.0)
-        if not c:
-            return np.zeros(0), np.zeros((0, self.n)), np.zeros(0), np.zeros(0)
-        return (np.concatenate(c), np.concatenate(jac), np.concatenate(lo),
-                np.concatenate(hi))
+        rows = Rows.stack([kind.rows(e) for kind in self.kinds], self.n)
+        return rows.value, rows.jacobian, rows.lower, rows.upper
 
     def _moving_directions(self, candidates: np.ndarray, jacobian: str) -> np.ndarray:
         """The candidate unit directions (rows) along which the end effector can move.
@@ -437,74 +330,45 @@ class Transcription:
         return self._moving_directions(np.array([first, np.cross(d, first)]), "axis")
 
     def constraint_curvature(self, x: np.ndarray, z_in: np.ndarray) -> np.ndarray:
-        """``sum_i z_i grad^2 c_i`` over the path rows, (n, n): what Gauss–Newton misses.
-
-        Path rows are ``e_m . (x(q_k) - path_k) / h``; their curvature is the end-effector
-        point's exact Hessian (:func:`point_hessian`, from the joint Jacobians the evaluation
-        at x already holds) chained through B0. The curvature of the torques is
+        """``sum_i z_i grad^2 c_i`` over the kinds whose curvature needs no dynamics second
+        derivatives (:attr:`ConstraintKind.gauss_newton`: the path rows), (n, n): what
+        Gauss–Newton misses along the path tube. The curvature of the torques is
         :meth:`second_order`'s business (it costs N (1 + 2 nv) RNEA derivatives).
         """
         out = np.zeros((self.n, self.n))
-        if self.task.path is None or not len(z_in):
+        if not len(z_in):
             return out
-        start = self._path_rows_start
-        basis, half = self.path_basis, self.path_half_width
-        N, m = len(self.times), len(basis)
-        weights = z_in[start:start + N * m].reshape(N, m) @ basis / half  # (N, 3)
-        if self.task.path.timing == "free":
-            rows = z_in[start + N * m:start + N * m + N]
-            path = self.task.path
-            axis = path.points[-1] - path.points[0]
-            length = np.linalg.norm(axis)
-            weights = weights + np.outer(rows, axis / length**2)
         e = self.evaluate(x)
-        cols = self.free
-        _, hess = point_hessian(e.twists, e.position, self._ancestors)  # (N, 3, nv, nv)
-        per_sample = np.einsum("ki,kijl->kjl", weights, hess)[:, cols][:, :, cols]
-        nf = len(cols)
-        out = np.einsum("kc,kd,kij->cidj", self.B0, self.B0, per_sample)
-        return out.reshape(self.nc * nf, self.nc * nf)
+        for kind, rows in zip(self.kinds, self._slices, strict=True):
+            if kind.gauss_newton:
+                matrix = kind.curvature(e, z_in[rows]).matrix
+                if matrix is not None:
+                    out += matrix
+        return out
 
     def second_order(self, x: np.ndarray, z_in: np.ndarray) -> np.ndarray:
         """The Lagrangian Hessian beyond Gauss–Newton, (n, n), for the energy cost.
 
         ``sum_i R_i grad^2 R_i + sum_i z_i grad^2 c_i`` with ``R`` the residuals handed to
         the solver (:func:`fictload.planning.nlp.to_nlp`: ``sqrt(2)`` times :meth:`residuals`, so
-        the first sum is ``2 sum r grad^2 r``) and ``c`` the rows of :meth:`inequalities`.
-        Every row that is a function of the torques enters through
-        :meth:`torque_curvature`; path rows through :meth:`constraint_curvature`; the
-        quadratic constraint-load limits also with their Gauss–Newton part, and torque–speed
-        rows with their smoothed velocity term. Orientation rows are left out.
+        the first sum is ``2 sum r grad^2 r``) and ``c`` the rows of :meth:`inequalities`,
+        each kind's from its :meth:`ConstraintKind.curvature`. Everything that is a
+        function of the torques enters through one :meth:`torque_curvature` call.
         """
         e = self.evaluate(x)
-        N = len(self.times)
         w = (self.weights * self.cost_scale)[:, None]
-        weights = np.zeros((N, self.nv))  # d^2 / d tau_ki^2 coefficient per sample and row
+        weights = np.zeros((len(self.times), self.nv))  # on d^2 tau_ki / dx^2
         weights[:, self.real] += 2.0 * w * e.tau[:, self.real]
         for joint, weight in self.task.constraint_load_weight.items():
             rows = self.load_rows[joint]
             weights[:, rows] += 2.0 * weight * w * e.tau[:, rows]
         out = np.zeros((self.n, self.n))
-        names = self.robot.names
-        for i in self.limited:
-            weights[:, i] += z_in[self._blocks["torque", names[i]]] / self.effort[i]
-        for joint, curve in self.task.torque_curves.items():
-            i = self.robot.velocity_index(joint)
-            up, down = z_in[self._blocks["torque_speed", names[i]]].reshape(2, N)
-            weights[:, i] += (up - down) / curve.stall
-            smooth = 1e-3 * curve.speed
-            bend = 0.5 * smooth**2 / (e.v[:, i]**2 + smooth**2) ** 1.5  # smooth_pos''
-            dvel = self._velocity_jacobian(i)
-            out += np.einsum("k,kn,km->nm", (up + down) * bend / curve.speed, dvel, dvel)
-        # Constraint-load limit rows: sum_r F_r^2 / limit^2 per sample.
-        for joint, spec in self.task.constraint_load_limits.items():
-            for kind, limit in spec.items():
-                rows = self._load_component_rows(joint, kind)
-                z = z_in[self._blocks[f"constraint_{kind}", joint]]
-                ridx = e.positions(rows)
-                weights[:, rows] += 2.0 * z[:, None] * e.tau[:, rows] / limit**2
-                out += 2.0 / limit**2 * np.einsum("k,krn,krm->nm", z, e.dtau[:, ridx],
-                                                  e.dtau[:, ridx])
+        for kind, rows in zip(self.kinds, self._slices, strict=True):
+            curvature = kind.curvature(e, z_in[rows]) if not kind.gauss_newton else None
+            if curvature is not None and curvature.torque is not None:
+                weights += curvature.torque
+            if curvature is not None and curvature.matrix is not None:
+                out += curvature.matrix
         out += self.torque_curvature(x, weights)
         out += self.constraint_curvature(x, z_in)
         return 0.5 * (out + out.T)
@@ -556,12 +420,6 @@ class Transcription:
         out = np.einsum("bkc,kbiej,ekd->cidj", basis, hess, basis, optimize=True)
         return out.reshape(self.n, self.n)
 
-    def _velocity_jacobian(self, index: int) -> np.ndarray:
-        """d q'_index(t_k) / d x, (N, n)."""
-        out = np.zeros((len(self.times), self.nc, len(self.free)))
-        out[:, :, int(np.flatnonzero(self.free == index)[0])] = self.B1
-        return out.reshape(len(self.times), self.n)
-
     def _constraint_load_rows(self) -> dict[str, list[int]]:
         """Fictitious force rows per joint used by constraint-load limits or costs."""
         out: dict[str, list[int]] = {}
@@ -582,66 +440,6 @@ class Transcription:
                             f"with {prefix}x/{prefix}y/{prefix}z components at {joint} "
                             "(add them under 'fictitious')")
         return rows
-
-
-def maintenance_heat(task: Task, effort: np.ndarray) -> np.ndarray:
-    """h_i of eq. 12 per real joint: given in the task, or ``scale / effort_i``.
-
-    The paper: h is inversely proportional to the joint's torque limit. Joints without a
-    limit get h = 0.
-    """
-    spec = task.metabolic
-    if spec.maintenance_heat is not None:
-        if len(spec.maintenance_heat) != len(effort):
-            raise TaskError(f"{task.source}: field 'cost.maintenance_heat': "
-                            f"{len(spec.maintenance_heat)} values for {len(effort)} real joints")
-        return np.array(spec.maintenance_heat)
-    finite = np.isfinite(effort)
-    return np.where(finite, spec.scale / np.where(finite, effort, 1.0), 0.0)
-
-
-def ancestry(model: pin.Model) -> np.ndarray:
-    """``A[k, j]``: velocity k belongs to joint j or one of its ancestors, (nv, nv)."""
-    out = np.zeros((model.nv, model.nv), dtype=bool)
-    for joint in range(1, model.njoints):
-        for support in model.supports[joint]:
-            if support > 0:
-                out[model.idx_vs[support], model.idx_vs[joint]] = True
-    return out
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis, broadcasting (np.cross is ~10x slower here)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def point_hessian(twists: np.ndarray, point: np.ndarray, ancestors: np.ndarray
-                  ) -> tuple[np.ndarray, np.ndarray]:
-    """Jacobian (..., 3, nv) and Hessian (..., 3, nv, nv) of a world point moving with the
-    chain, for one sample or a batch.
-
-    Args:
-        twists: WORLD joint Jacobians ``data.J`` (linear rows first), (..., 6, nv);
-            one-DOF joints.
-        point: The point in world coordinates [m], (..., 3).
-        ancestors: :func:`ancestry` of the model.
-
-    The point's column is ``Jp_j = v_j + w_j x p``. Moving joint k at or before j turns
-    twist j by the bracket ``[t_k, t_j] = (w_k x v_j + v_k x w_j, w_k x w_j)`` and moves
-    p by ``Jp_k``; moving a joint after j only moves p. (Tested against finite
-    differences.)
-    """
-    v = np.swapaxes(twists[..., :3, :], -1, -2)  # (..., nv, 3)
-    w = np.swapaxes(twists[..., 3:, :], -1, -2)
-    p = point[..., None, :]
-    jp = v + _cross(w, p)
-    wk, wj = w[..., None, :, :], w[..., :, None, :]  # axis -3: j, axis -2: k
-    turn = (_cross(wk, v[..., :, None, :]) + _cross(v[..., None, :, :], wj)
-            + _cross(_cross(wk, wj), p[..., None, :]))
-    hess = ancestors.T[..., None] * turn + _cross(wj, jp[..., None, :, :])
-    return np.swapaxes(jp, -1, -2), np.moveaxis(hess, -1, -3)
 
 
 def _scatter(values: np.ndarray, real: np.ndarray, free: np.ndarray) -> np.ndarray:
