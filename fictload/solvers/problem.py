@@ -161,6 +161,8 @@ class IterationInfo:
 class SQPOptions:
     """Settings of :func:`solve_sqp` (and the applicable ones of :func:`solve_slsqp`).
 
+    The measurements behind the defaults are in ``benchmarks/solver-tuning.md``.
+
     Attributes:
         max_iter: Maximum number of major iterations (steps).
         tolerance: Tolerance on the KKT residual, scaled by ``max(1, ||grad f||_inf)``.
@@ -174,8 +176,7 @@ class SQPOptions:
             the constraints).
         gauss_newton_regularization: Diagonal shift of ``J_r' J_r``, relative to its largest
             diagonal entry. It only changes the steps, not the solution, and keeps the QP
-            conditioned well enough for ProxSuite (1e-8 cost ~20x more QP iterations than
-            1e-6 on a motion-planning QP).
+            conditioned well enough for ProxSuite.
         initial_penalty: Initial merit penalty ``mu``.
         max_penalty: Upper limit of ``mu``.
         multiplier_limit: Enter elastic mode when QP multipliers exceed
@@ -185,23 +186,19 @@ class SQPOptions:
         second_order_correction: Try second-order corrections when the full step fails.
         max_corrections: Most successive corrections per step (each from the constraint
             values at the previous corrected point; they stop once the merit test passes
-            or the violation stops falling). With 1, a 10-link planar chain stayed at the
-            200-iteration cap and a 3R task from an on-path start crawled (200
-            iterations); with 8 they converged in 130 and 35.
+            or the violation stops falling); a single one leaves curved path rows
+            violated on redundant chains.
         newton_floor: With ``problem.second_order``: least curvature of the exact reduced
             Hessian relative to Gauss-Newton's (:meth:`_SQPSolver._newton_hessian`).
-            Iterations on the 3R planning task / a planar 10-link chain: 1e-6 (about an
-            absolute floor) 185 / cap, 0.01 13 / 165, 0.1 13 / 68, 0.5 27 / 128.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
-        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (at 50,
-            an infeasible 260-variable QP of a 20-link chain ran into the cap, 10^4
-            iterations and 100 s, where 200 let ProxSuite certify infeasibility in 291).
+        qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (too
+            low a cap keeps ProxSuite from certifying infeasible QPs).
         qp_screening: Solve each QP on a working set of rows (exact; see
             :mod:`fictload.solvers.qp`) instead of all rows.
         qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
             only (:class:`fictload.solvers.qp.DenseQP`).
-        qp_tol: ProxSuite absolute tolerance ``eps_abs`` (at 1e-10 the dual residual of
-            ill-conditioned planning QPs stalled above it until the iteration cap).
+        qp_tol: ProxSuite absolute tolerance ``eps_abs`` (much tighter and the dual
+            residual of ill-conditioned planning QPs stalls above it).
         verbose: Print one progress line per iteration.
         callback: Called with an :class:`IterationInfo` after every iteration.
     """

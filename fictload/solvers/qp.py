@@ -5,25 +5,23 @@ Problem::
     minimise    0.5 x'Hx + g'x
     subject to  Ax = b,   lower <= Cx <= upper,   lb <= x <= ub.
 
-ProxSuite's dense solver costs about 0.4 µs per inequality row and iteration on a
-39-variable planning QP (measured: 98 µs per iteration with 250 rows, 23 µs with 50), and
-of the 250 rows of such a QP (torque limits and path rows at every sample, variable bounds)
-only 20–30 are active. So :class:`DenseQP` solves the QP on a *working set* of rows — the
-rows active at its previous solve and those whose bound lies within a few previous step
-lengths (capped by ``max_radius``) of ``x = 0`` — then checks every other row at the
-solution and re-solves, warm, with the violated ones added. This is exact: when no
-left-out row is violated the working set's solution is the full QP's solution (its KKT
-conditions hold with zero multipliers on the left-out rows), and an infeasible working set
-proves the full QP infeasible.
+ProxSuite's dense solver costs in proportion to the rows it sees, and of the ~250 rows of a
+planning QP (torque limits and path rows at every sample, variable bounds) only 20–30 are
+active. So :class:`DenseQP` solves the QP on a *working set* of rows — the rows active at
+its previous solve and those whose bound lies within a few previous step lengths (capped
+by ``max_radius``) of ``x = 0`` — then checks every other row at the solution and
+re-solves, warm, with the violated ones added. This is exact: when no left-out row is
+violated the working set's solution is the full QP's solution (its KKT conditions hold
+with zero multipliers on the left-out rows), and an infeasible working set proves the full
+QP infeasible.
 
 Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not through its
 ``box_constraints`` option: a warm start cannot carry box duals (``solve(x, y, z)`` takes
-``z`` of the general rows only), and the box variant was measured to come back
-PRIMAL_INFEASIBLE on about a third of feasible SQP QPs when warm-started, even at its own
-solution. With plain rows a warm start from the previous multipliers cut ProxSuite's
-iterations from ~110 to ~15 per QP on the 3-joint planning problem. A warm solve that
-stops at the cap or breaks complementarity is repeated cold; a warm infeasibility
-certificate stands (see :meth:`DenseQP.solve`).
+``z`` of the general rows only), and the box variant was seen to come back
+PRIMAL_INFEASIBLE on feasible SQP QPs when warm-started. Each solve is warm-started from
+the previous multipliers. A warm solve that stops at the cap or breaks complementarity is
+repeated cold; a warm infeasibility certificate stands (see :meth:`DenseQP.solve`).
+The measurements behind these choices are in ``benchmarks/solver-tuning.md``.
 
 Multiplier sign convention (ProxSuite's)::
 
@@ -52,7 +50,7 @@ def portable_proxsuite() -> types.ModuleType:
     solver's work arrays land in memory; not on threads), so SQP runs of a 234-variable
     human task drifted apart after a few iterations. The portable build gives identical
     bits on every solve, at a somewhat higher time per ProxSuite iteration
-    (``benchmarks/``). ``proxsuite/__init__`` picks its build through
+    (``benchmarks/solver-tuning.md``). ``proxsuite/__init__`` picks its build through
     ``proxsuite.instructionset``; for the duration of the import a stand-in answering
     "no AVX" steers it. If ProxSuite was imported before (by the user), its choice
     stands: :func:`is_portable` tells which build is in use.
@@ -121,9 +119,8 @@ class DenseQP:
         screening: Use the working set; False solves every row every time.
         max_radius: Cap on the working set's radius [units of x] (rows whose bound lies
             within ``min(3 |x_prev|, max_radius)`` of x = 0 start in it). Any value gives
-            the same solutions; small ones trade ProxSuite rows for re-solves (on the 3R
-            planning task 0.1 cut the QP time by a quarter, mostly on the first solves,
-            which otherwise see every row).
+            the same solutions; small ones trade ProxSuite rows for re-solves, mostly on
+            the first solves, which otherwise see every row.
     """
 
     #: Outer-iteration cap of a cold re-solve after a failed warm solve.

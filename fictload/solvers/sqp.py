@@ -433,12 +433,10 @@ class _SQPSolver:
         floored *relative to Gauss-Newton's*: the generalised eigenvalues of
         ``(Z'HZ, Z'GZ)`` are raised to at least ``options.newton_floor``. The reduced
         Hessian is what decides convergence: with Gauss-Newton alone it converged linearly
-        (ratio ~0.8 per iteration on a planning problem, whose torques are large residuals).
-        An absolute eigenvalue floor let directions of small or negative exact curvature
-        produce steps of several radians that the line search cut to 1 % (so it was used
-        only once the active set had settled: 28 iterations on the 3R task, 185 when used
-        after every uncut step); floored at 0.1 of Gauss-Newton's curvature the steps stay
-        sensible from the start (13).
+        on planning problems, whose torques are large residuals. An absolute eigenvalue
+        floor let directions of small or negative exact curvature produce steps of several
+        radians that the line search cut to 1 %; floored relative to Gauss-Newton's
+        curvature the steps stay sensible from the start (``benchmarks/solver-tuning.md``).
         Unlike the usual ``H + rho J_a'J_a`` convexification, this needs no large ``rho``
         (seen at 1e5-1e6, which made the QPs ill-conditioned and ProxSuite fail). The cross
         terms ``Z'HY`` are dropped, as in reduced-Hessian SQP.
