@@ -59,7 +59,13 @@ class TaskError(FictloadError):
 
 
 class SolverError(FictloadError):
-    """A numerical solver failed in a way that is not a property of the problem."""
+    """A numerical solver failed in a way that is not a property of the problem.
+
+    Raised when a solver cannot run (solver ``ipopt`` without CasADi installed) or breaks
+    down (ProxSuite reporting success with a non-finite solution). A problem the solver
+    could not solve (infeasible, iteration cap, line-search failure) is no exception but
+    the result's ``status``.
+    """
 
 
 class UsageError(FictloadError):

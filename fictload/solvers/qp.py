@@ -39,6 +39,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import SolverError
+
 
 @functools.cache
 def portable_proxsuite() -> types.ModuleType:
@@ -202,6 +204,9 @@ class DenseQP:
         Returns:
             The solution; ``solved`` is False when ProxSuite fails or certifies
             infeasibility.
+
+        Raises:
+            SolverError: ProxSuite claims success with a non-finite solution.
         """
         G = np.vstack([C, self._identity])
         lo = np.clip(np.concatenate([lower, lb]), -BIG, BIG)
@@ -241,6 +246,10 @@ class DenseQP:
             z[work] = results.z
             if not solved:
                 break
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(results.z))):
+                raise SolverError(f"ProxSuite reported {results.info.status} with a "
+                                  f"non-finite solution ({self.n} variables, {len(work)} "
+                                  "rows): a breakdown of the QP solver, not of the problem")
             values = G @ x
             violated = np.flatnonzero(np.maximum(lo - values, values - up) > 10.0 * self.tol)
             violated = np.setdiff1d(violated, work, assume_unique=True)
