@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -87,6 +88,9 @@ def _configured(task: Task, solver: Solver, ipopt_max_iter: int) -> Task:
 def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_iter: int,
                progress: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
     """Plans ``task`` with every solver, interleaved, ``repeats`` times."""
+    if task.cost != "energy":
+        # Without exact second derivatives "ipopt" already runs IPOPT's L-BFGS.
+        solvers = [s for s in solvers if not (s.ipopt and s.hessian == "bfgs")]
     runs: dict[str, list[dict[str, Any]]] = {s.label: [] for s in solvers}
     for repeat in range(repeats):
         for solver in solvers:
@@ -163,16 +167,28 @@ class BusyProcess:
 
 
 def under_load(task: Task, solvers: Sequence[Solver], repeats: int,
-               ipopt_max_iter: int) -> dict[str, dict[str, float]]:
-    """Median solve time of each solver alone and beside one busy process."""
-    out: dict[str, dict[str, float]] = {}
-    quiet = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
-    with BusyProcess():
-        busy = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
-    for label in quiet:
-        out[label] = {"quiet_s": quiet[label]["solve_s"], "busy_s": busy[label]["solve_s"],
-                      "same_result": (quiet[label]["iterations"], quiet[label]["status"])
-                      == (busy[label]["iterations"], busy[label]["status"])}
+               ipopt_max_iter: int) -> dict[str, dict[str, Any]]:
+    """Median solve time of each solver alone and beside one busy process, with the thread
+    pools pinned to one thread (the default) and left to BLAS (``FICTLOAD_THREADS=0``)."""
+    out: dict[str, dict[str, Any]] = {label: {} for label in (s.label for s in solvers)}
+    previous = os.environ.get("FICTLOAD_THREADS")
+    try:
+        for threads, name in (("1", "pinned"), ("0", "unpinned")):
+            os.environ["FICTLOAD_THREADS"] = threads
+            quiet = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
+            with BusyProcess():
+                busy = solve_case(task, solvers, repeats, ipopt_max_iter,
+                                  progress=lambda _: None)
+            for label in quiet:
+                out[label][name] = {
+                    "quiet_s": quiet[label]["solve_s"], "busy_s": busy[label]["solve_s"],
+                    "same_result": (quiet[label]["iterations"], quiet[label]["cost"])
+                    == (busy[label]["iterations"], busy[label]["cost"])}
+    finally:
+        if previous is None:
+            os.environ.pop("FICTLOAD_THREADS", None)
+        else:
+            os.environ["FICTLOAD_THREADS"] = previous
     return out
 
 
@@ -243,12 +259,16 @@ def markdown(data: dict[str, Any]) -> str:
                          f"| {e['setup_s']:.2f} | {e['solve_s']:.2f} | {e['rest_s']:.2f} |")
     if data["under_load"]:
         lines += ["", "## Beside one busy process (solve [s], median)", "",
-                  "| task | solver | alone | beside a busy process | same status and "
-                  "iterations |", "|---|---|---|---|---|"]
+                  "BLAS/OpenMP pools pinned to one thread (the default) or left to BLAS "
+                  "(`FICTLOAD_THREADS=0`).", "",
+                  "| task | solver | threads | alone | beside a busy process | slow-down | "
+                  "same iterations and cost |", "|---|---|---|---|---|---|---|"]
         for task, solvers in data["under_load"].items():
-            for label, e in solvers.items():
-                lines.append(f"| {task} | {label} | {e['quiet_s']:.3f} | {e['busy_s']:.3f} | "
-                             f"{'yes' if e['same_result'] else 'no'} |")
+            for label, modes in solvers.items():
+                for mode, e in modes.items():
+                    lines.append(f"| {task} | {label} | {mode} | {e['quiet_s']:.3f} | "
+                                 f"{e['busy_s']:.3f} | {e['busy_s'] / e['quiet_s']:.2f}x | "
+                                 f"{'yes' if e['same_result'] else 'no'} |")
     return "\n".join(lines)
 
 
