@@ -14,7 +14,11 @@ import yaml
 
 from fictload import DHJoint, DHTable
 
-PLANAR3R = Path(__file__).resolve().parents[1] / "fictload" / "models" / "planar3r.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository's top folder; every test locates files from here."""
+TASKS = ROOT / "fictload" / "tasks"
+MODELS = ROOT / "fictload" / "models"
+PLANAR3R = MODELS / "planar3r.yaml"
 
 
 def _same(x: Any, y: Any, atol: float) -> bool:
@@ -98,7 +102,7 @@ def expected_reporting_frame(original: DHTable, name: str, q: np.ndarray,
                              side: str) -> np.ndarray:
     """World pose of joint ``name``'s reporting frame J, from the ORIGINAL table.
 
-    DESIGN.md: standard DH ``J = F_(i-1) Rz(theta_i) Tz(d_i)``; modified DH ``J = F_i``;
+    docs/conventions.md: standard DH ``J = F_(i-1) Rz(theta_i) Tz(d_i)``; modified DH ``J = F_i``;
     ``child`` moves with q_i, ``parent`` is J at q_i = 0 (fixed to link i-1).
     """
     i = original.index(name)
@@ -117,3 +121,14 @@ def extended_q(original: DHTable, extended: DHTable, q: np.ndarray) -> np.ndarra
     for i, joint in enumerate(original.joints):
         out[extended.index(joint.name)] = q[i]
     return out
+
+
+def png_ink(path: Path, size: tuple[int, int]) -> float:
+    """Decode a PNG, check its pixel size (width, height), return the fraction of pixels
+    that are not background white (a blank or failed figure gives ~0)."""
+    import matplotlib.image
+
+    image = matplotlib.image.imread(str(path))
+    assert image.shape[1::-1] == size, f"{path}: {image.shape[1::-1]} pixels, expected {size}"
+    rgb = image[..., :3]
+    return float(np.mean(np.any(rgb < 0.95, axis=-1)))
