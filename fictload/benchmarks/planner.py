@@ -132,7 +132,7 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
     script = Path(sys.executable).with_name("fictload")
     command = [sys.executable, str(script), "plan", str(task_file), "--solver", "sqp",
                "--no-plots", "-o"]
-    totals, imports, setups, solves, status = [], [], [], [], None
+    totals, setups, solves, status = [], [], [], None
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as out:
             start = time.perf_counter()
@@ -142,10 +142,11 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
             setups.append(summary["setup_time_s"])
             solves.append(summary["wall_time_s"])
             status = summary["status"]
-        with tempfile.TemporaryDirectory() as out:
-            run = subprocess.run([sys.executable, "-X", "importtime", *command[1:], out],
-                                 capture_output=True, text=True, check=False)
-            imports.append(_import_seconds(run.stderr))
+    # The imports are the same in every run: one run under ``-X importtime`` tells them.
+    with tempfile.TemporaryDirectory() as out:
+        run = subprocess.run([sys.executable, "-X", "importtime", *command[1:], out],
+                             capture_output=True, text=True, check=False)
+        imports = [_import_seconds(run.stderr)]
     total, imported = statistics.median(totals), statistics.median(imports)
     setup, solve = statistics.median(setups), statistics.median(solves)
     return {"status": status, "total_s": total, "import_s": imported, "setup_s": setup,
@@ -195,6 +196,7 @@ def under_load(task: Task, solvers: Sequence[Solver], repeats: int,
 def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
         tasks: Sequence[str] | None = None, ipopt_max_iter: int = 3000,
         e2e_tasks: Sequence[str] = ("3R 1 N", "human energy"), e2e_repeats: int = 3,
+        e2e_slow_repeats: int = 1,
         load: bool = True, progress: Callable[[str], None] = print) -> dict[str, Any]:
     """Runs the whole benchmark and returns the record (see :func:`markdown`).
 
@@ -205,7 +207,8 @@ def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
         tasks: Labels of :data:`PAPER_TASKS` to run (default: all).
         ipopt_max_iter: IPOPT's iteration cap.
         e2e_tasks: Labels of the tasks timed end to end.
-        e2e_repeats: Process runs per end-to-end task.
+        e2e_repeats: Process runs per end-to-end 3R task.
+        e2e_slow_repeats: Process runs per end-to-end human task.
         load: Also time the 3R 1 N solves beside a busy process.
     """
     data: dict[str, Any] = {**record.header(), "solvers": [s.label for s in SOLVERS],
@@ -222,7 +225,8 @@ def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
             data["cases"][label] = solve_case(task, SOLVERS, count, ipopt_max_iter, progress)
     for label in e2e_tasks:
         progress(f"end to end: {label}")
-        data["end_to_end"][label] = end_to_end(files[label], e2e_repeats)
+        data["end_to_end"][label] = end_to_end(
+            files[label], e2e_slow_repeats if label.startswith("human") else e2e_repeats)
     if load:
         progress("3R 1 N beside a busy process")
         data["under_load"]["3R 1 N"] = under_load(load_task(files["3R 1 N"]), SOLVERS,
@@ -286,6 +290,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         + ", ".join(label for label, _ in PAPER_TASKS))
     parser.add_argument("--e2e", default="3R 1 N,human energy",
                         help="tasks timed end to end ('' for none)")
+    parser.add_argument("--e2e-repeats", type=int, default=3)
     parser.add_argument("--no-load", action="store_true", help="skip the busy-process pass")
     parser.add_argument("--ipopt-max-iter", type=int, default=3000)
     parser.add_argument("--output", default=None, help="record folder (default benchmarks/)")
@@ -295,7 +300,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                chains=[int(c) for c in args.chains.split(",") if c],
                tasks=args.tasks.split(",") if args.tasks else None,
                ipopt_max_iter=args.ipopt_max_iter,
-               e2e_tasks=[t for t in args.e2e.split(",") if t], load=not args.no_load)
+               e2e_tasks=[t for t in args.e2e.split(",") if t], e2e_repeats=args.e2e_repeats,
+               e2e_slow_repeats=args.slow_repeats, load=not args.no_load)
     text = markdown(data)
     paths = record.write(args.name, data, text,
                          Path(args.output) if args.output else None)
