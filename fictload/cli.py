@@ -1,11 +1,14 @@
 """The ``fictload`` command line: a thin layer over the Python API.
 
-Exit codes: 0 on success, 2 on bad input (one line on stderr, no output file written).
+Exit codes: 0 on success, 1 when a plan is not optimal or a check fails, 2 on bad input
+(one line on stderr, no output file written), 130 on Ctrl-C, 141 when the reader of the
+output goes away (``fictload show ... | head``).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -14,7 +17,7 @@ from typing import Any
 
 from . import __version__
 from .exceptions import FictloadError, UsageError
-from .files import write_text_atomic
+from .files import check_writable, read_structured_file, write_text_atomic
 from .robot.dh import DHTable
 from .robot.dh_io import dump_table, load_table
 from .robot.fictitious import FictitiousRequest, extend, parse_request
@@ -24,9 +27,6 @@ from .sweep.report import SUMMARY_HELP
 
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` via a temporary file, so nothing is left half-written."""
-    path = Path(path)
-    if not path.parent.exists():
-        raise UsageError(f"{path}: folder {path.parent} does not exist")
     write_text_atomic(path, text)
 
 
@@ -34,12 +34,41 @@ def _requests(values: Sequence[str] | None) -> list[FictitiousRequest]:
     return [parse_request(v) for v in values or ()]
 
 
+def _model_path(text: str) -> Path:
+    """A model argument: a file, a bundled model's name or example-robot-data:<path>."""
+    from .models.bundled import resolve_model
+
+    return resolve_model(text)
+
+
+def _task_path(text: str) -> Path:
+    """A task argument: a file or a bundled task's name."""
+    from .models.bundled import resolve_task
+
+    return resolve_task(text)
+
+
+def _is_urdf(path: Path) -> bool:
+    return path.suffix.lower() in (".urdf", ".xml")
+
+
 def _table(args: argparse.Namespace) -> DHTable:
-    return load_table(args.model, strict=args.strict)
+    path = _model_path(args.model)
+    if _is_urdf(path):
+        raise UsageError(f"{path}: {args.command} works on DH tables (YAML or JSON); for a "
+                         "URDF use add-fictitious")
+    return load_table(path, strict=args.strict)
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    table = _table(args)
+    path = _model_path(args.model)
+    if _is_urdf(path):
+        from .robot.loading import load_models
+        from .robot.report import format_model
+
+        print(format_model(load_models(path)[0], str(path)))
+        return 0
+    table = load_table(path, strict=args.strict)
     print(format_dh_table(table))
     print()
     print(format_limits(table))
@@ -50,6 +79,8 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_extend(args: argparse.Namespace) -> int:
+    if args.output:
+        check_writable(args.output)
     table = _table(args)
     requests = _requests(args.fictitious)
     if not requests:
@@ -67,6 +98,7 @@ def cmd_extend(args: argparse.Namespace) -> int:
 
 
 def cmd_dh2urdf(args: argparse.Namespace) -> int:
+    check_writable(args.output)
     table = _table(args)
     requests = _requests(args.fictitious)
     if requests:
@@ -85,20 +117,40 @@ def _progress(args: argparse.Namespace):
     return lambda line: print(line, file=sys.stderr, flush=True)
 
 
+def _verify_kind(text: str) -> tuple[str, Path]:
+    """("model" or "task", path) of verify's argument, decided by content, not by hope."""
+    if text.startswith("example-robot-data:"):
+        return "model", _model_path(text)
+    path = Path(text)
+    if not path.exists():
+        from .models.bundled import bundled_models, bundled_tasks
+
+        if text in bundled_models():
+            return "model", bundled_models()[text]
+        if text in bundled_tasks():
+            return "task", bundled_tasks()[text]
+        _model_path(text)  # raises: neither a file nor a bundled name
+    if _is_urdf(path):
+        return "model", path
+    data = read_structured_file(path)
+    return ("model" if isinstance(data, dict) and "joints" in data else "task"), path
+
+
 def cmd_verify(args: argparse.Namespace) -> int:
     from .mechanics.verify import Verifier, sine_motion
     from .planning.task import load_task, task_models
-    from .robot.dh_io import read_structured_file
     from .robot.loading import load_models
 
-    path = Path(args.file)
-    data = read_structured_file(path) if path.suffix.lower() != ".urdf" else None
-    if isinstance(data, dict) and "joints" in data:
-        requests = _requests(args.fictitious)
-        if not requests:
-            raise UsageError("verify MODEL needs --fictitious (or give a task file)")
-        extended, original = load_models(path, requests, strict=args.strict)
+    kind, path = _verify_kind(args.file)
+    if kind == "model":
+        if args.result:
+            raise UsageError("--result needs the task file the result was planned from")
+        extended, original = load_models(path, _requests(args.fictitious), strict=args.strict)
+        if not extended.fictitious:
+            raise UsageError(f"{path}: no fictitious joints to verify; give --fictitious "
+                             "JOINT[:components[:side]] (or a task file)")
         loads, duration, motion = (), args.duration, None
+        samples = args.samples or DEFAULT_SAMPLES
     else:
         task = load_task(path)
         if args.fictitious:
@@ -107,6 +159,7 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if not extended.fictitious:
             raise UsageError(f"{path}: the task has no fictitious joints to verify")
         loads, duration, motion = task.loads, task.duration, None
+        samples = args.samples or task.samples
         if args.result:
             motion = _planned_motion(Path(args.result), extended, original)
     if motion is None:
@@ -114,32 +167,34 @@ def cmd_verify(args: argparse.Namespace) -> int:
         print(f"motion: smooth test motion inside the joint limits, {duration:g} s")
     else:
         print(f"motion: planned result in {args.result}")
-    checks = Verifier(original, extended, loads).run(motion, duration, args.samples)
+    checks = Verifier(original, extended, loads).run(motion, duration, samples)
     for check in checks:
         print(check.line())
     failed = [c.name for c in checks if not c.passed]
-    print("all checks passed" if not failed else f"FAILED: {', '.join(failed)}")
+    print(f"all checks passed ({samples} samples)" if not failed
+          else f"FAILED: {', '.join(failed)}")
     return 1 if failed else 0
 
 
 def _planned_motion(outdir: Path, extended, original):
-    import json
-
     import numpy as np
 
     from .planning.bspline import BSplineBasis
 
     summary = outdir / "summary.json"
     try:
-        spline = json.loads(summary.read_text())["spline"]
-    except (OSError, KeyError, json.JSONDecodeError) as exc:
-        raise UsageError(f"{summary}: not a planning result ({exc})") from None
-    P = np.array(spline["values"])
-    if P.shape[1] != extended.nv:
-        raise UsageError(f"{summary}: {P.shape[1]} joints in the result, the task's model "
-                         f"has {extended.nv}")
-    basis = BSplineBasis(degree=spline["degree"], n_control=spline["control_points"],
-                         duration=spline["duration"])
+        data = read_structured_file(summary)
+        spline = data["spline"]
+        P = np.array(spline["values"], dtype=float)
+        basis = BSplineBasis(degree=int(spline["degree"]),
+                             n_control=int(spline["control_points"]),
+                             duration=float(spline["duration"]))
+    except (KeyError, TypeError, ValueError, IndexError) as exc:
+        raise UsageError(f"{summary}: not a planning result ({type(exc).__name__}: {exc})"
+                         ) from None
+    if P.ndim != 2 or P.shape[1] != extended.nv:
+        raise UsageError(f"{summary}: {P.shape[-1] if P.ndim else 0} joints in the result, "
+                         f"the task's model has {extended.nv}")
     real = extended.real_indices
 
     def motion(t):
@@ -154,10 +209,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .planning.planner import plan
     from .planning.task import load_task
 
-    task = load_task(args.task)
-    outdir = Path(args.output)
-    if outdir.exists() and not outdir.is_dir():
-        raise UsageError(f"{outdir}: exists and is not a folder")
+    outdir = check_writable(args.output, folder=True)  # before minutes of work
+    task = load_task(_task_path(args.task))
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
     files = write_outputs(result, outdir, plots=not args.no_plots)
@@ -172,7 +225,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .planning.planner import analyse, check_task, effort_limits
     from .planning.task import load_task, task_models
 
-    task = load_task(args.task)
+    task = load_task(_task_path(args.task))
     robot, _ = task_models(task)
     check_task(task, robot)
     diagnosis = analyse(task, robot, effort_limits(task, robot), _progress(args))
@@ -186,8 +239,9 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
     requests = _requests(args.fictitious)
     if not requests:
         raise UsageError("add-fictitious needs at least one --fictitious JOINT[:components[:side]]")
-    add_fictitious_file(args.urdf, requests, args.output, lock=tuple(args.lock or ()),
-                        keep=tuple(args.keep) if args.keep else None)
+    check_writable(args.output)
+    add_fictitious_file(_model_path(args.urdf), requests, args.output,
+                        lock=tuple(args.lock or ()), keep=tuple(args.keep) if args.keep else None)
     print(f"wrote {args.output} with fictitious joints at "
           f"{', '.join(r.at for r in requests)}")
     return 0
@@ -202,7 +256,7 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
                     "outputs), cases.json, summary.csv and sweep.png. Exit 0 if every "
                     "case is optimal, 1 otherwise, 2 on bad input.",
         epilog=SUMMARY_HELP)
-    sw.add_argument("task", help="task file (YAML)")
+    sw.add_argument("task", help="task file (YAML) or a bundled task's name")
     sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
                     help="sweep a task field: PATH like loads[0].force[0], duration, "
                          "torque_limits.j1; VALUES a comma list (-1,-1000) or an inclusive "
@@ -232,7 +286,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """
     from .sweep import case_label, run_sweep
 
-    result = run_sweep(args.task, args.set, args.output, workers=args.workers,
+    result = run_sweep(_task_path(args.task), args.set, args.output, workers=args.workers,
                        scheduler=args.scheduler, solver=args.solver,
                        plots=not args.no_plots, progress=not args.quiet,
                        combine="zip" if args.zip else "product",
@@ -252,11 +306,69 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
+def cmd_models(args: argparse.Namespace) -> int:
+    from .models.bundled import bundled_models, description
+    from .robot.loading import example_robots_dir
+
+    print("bundled models (give the name wherever a model file is expected):")
+    for name, path in bundled_models().items():
+        print(f"  {name:<12} {description(path)}")
+    try:
+        robots = str(example_robots_dir())
+    except FileNotFoundError:
+        robots = "not installed (pip install example-robot-data)"
+    print(f"example-robot-data URDFs: example-robot-data:<path under {robots}>")
+    return 0
+
+
+def cmd_tasks(args: argparse.Namespace) -> int:
+    from .models.bundled import bundled_tasks, description
+
+    print("bundled tasks (give the name wherever a task file is expected):")
+    tasks = bundled_tasks()
+    width = max(map(len, tasks), default=0)
+    for name, path in tasks.items():
+        print(f"  {name:<{width}}  {description(path)}")
+    return 0
+
+
+def positive_seconds(text: str) -> float:
+    """argparse type: a finite duration > 0 [s]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite duration > 0 s, got {text!r}")
+    return value
+
+
+def sample_count(text: str) -> int:
+    """argparse type: an integer number of time samples >= 2."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if not 2 <= value <= 100_000:
+        raise argparse.ArgumentTypeError(f"expected 2 to 100000 samples, got {value}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but usage errors are one line like every other fictload error."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"fictload: error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def _add_model_args(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("model", help="DH table file (YAML or JSON)")
+    parser.add_argument("model", help="DH table file (YAML or JSON) or a bundled model's "
+                                      "name (fictload models)")
     parser.add_argument("--strict", action="store_true",
                         help="reject inertias that break the triangle inequality")
 
+
+DEFAULT_SAMPLES = 41  # time samples of verify's test motion on a model
 
 FICT_HELP = ("fictitious joints at JOINT: JOINT[:c1,c2,...[:parent|child]] with components "
              "from fx fy fz mx my mz (default: the five constraint components, child side); "
@@ -265,16 +377,24 @@ FICT_HELP = ("fictitious joints at JOINT: JOINT[:c1,c2,...[:parent|child]] with 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``fictload`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fictload",
         description="Joint constraint loads of serial chains in DH notation via fictitious "
                     "joints.")
     parser.add_argument("--version", action="version", version=f"fictload {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    show = sub.add_parser("show", help="print a DH table, masses and limits")
-    _add_model_args(show)
+    show = sub.add_parser("show", help="print a DH table or URDF: joints, masses, limits, "
+                                       "fictitious joints")
+    show.add_argument("model", help="DH table (YAML/JSON), URDF, a bundled model's name or "
+                                    "example-robot-data:<path>")
+    show.add_argument("--strict", action="store_true",
+                      help="reject inertias that break the triangle inequality")
     show.set_defaults(func=cmd_show)
+
+    sub.add_parser("models", help="list the bundled models and where example-robot-data "
+                                  "is").set_defaults(func=cmd_models)
+    sub.add_parser("tasks", help="list the bundled tasks").set_defaults(func=cmd_tasks)
 
     ext = sub.add_parser("extend", help="insert fictitious joints into a DH table")
     _add_model_args(ext)
@@ -290,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
     conv.set_defaults(func=cmd_dh2urdf)
 
     add = sub.add_parser("add-fictitious", help="insert fictitious joints into any URDF")
-    add.add_argument("urdf", help="input URDF")
+    add.add_argument("urdf", help="input URDF, or example-robot-data:<path>")
     add.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
     add.add_argument("--lock", action="append", metavar="JOINT",
                      help="lock this joint at 0 (reduce the model); repeatable")
@@ -300,17 +420,23 @@ def build_parser() -> argparse.ArgumentParser:
     add.set_defaults(func=cmd_add_fictitious)
 
     ver = sub.add_parser("verify", help="check constraint loads against independent oracles")
-    ver.add_argument("file", help="DH table (with --fictitious) or task file")
+    ver.add_argument("file", help="task file or name; or a model (DH table, URDF, bundled "
+                                  "name, example-robot-data:<path>) with --fictitious unless "
+                                  "it already has fictitious joints")
     ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
     ver.add_argument("--result", metavar="OUTDIR", help="verify a planned result (fictload "
                                                         "plan's output folder)")
-    ver.add_argument("--duration", type=float, default=2.0, help="test motion length [s]")
-    ver.add_argument("--samples", type=int, default=41, help="time samples (default 41)")
+    ver.add_argument("--duration", type=positive_seconds, default=2.0,
+                     help="test motion length for a model [s] (default 2; a task uses its "
+                          "own duration)")
+    ver.add_argument("--samples", type=sample_count, default=None,
+                     help=f"time samples (default: the task's samples, {DEFAULT_SAMPLES} for "
+                          "a model)")
     ver.add_argument("--strict", action="store_true", help=argparse.SUPPRESS)
     ver.set_defaults(func=cmd_verify)
 
     pl = sub.add_parser("plan", help="plan the optimal motion of a task")
-    pl.add_argument("task", help="task file (YAML)")
+    pl.add_argument("task", help="task file (YAML) or a bundled task's name (fictload tasks)")
     pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     pl.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
@@ -320,7 +446,7 @@ def build_parser() -> argparse.ArgumentParser:
     pl.set_defaults(func=cmd_plan)
 
     ch = sub.add_parser("check", help="static feasibility of a task along its path")
-    ch.add_argument("task", help="task file (YAML)")
+    ch.add_argument("task", help="task file (YAML) or a bundled task's name")
     ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
     ch.set_defaults(func=cmd_check)
 
@@ -336,13 +462,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.simplefilter("always")
         try:
             code = args.func(args)
+            sys.stdout.flush()
         except FictloadError as exc:
             _flush_warnings(caught)
-            print(f"fictload: error: {exc}", file=sys.stderr)
+            print(f"fictload: error: {' '.join(str(exc).split())}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
             print("fictload: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:
+            # The reader (| head) has gone: stop quietly, and keep Python's exit-time
+            # flush of stdout from raising again.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 141
     _flush_warnings(caught)
     return code
 

@@ -19,7 +19,36 @@ def did_you_mean(word: str, options: Iterable[str]) -> str:
 
 
 class FictloadError(Exception):
-    """Base class of all fictload errors."""
+    """Base class of all fictload errors.
+
+    Attributes:
+        source: The file (or other input) the error is about, if known.
+        field: The offending field of that input, if known.
+    """
+
+    source: str | None = None
+    field: str | None = None
+
+    def __init__(self, message: str = "", *, source: str | None = None,
+                 field: str | None = None) -> None:
+        super().__init__(message)
+        if source is not None:
+            self.source = source
+        if field is not None:
+            self.field = field
+
+
+class FileError(FictloadError):
+    """A file cannot be read (missing, not text, not UTF-8, bad syntax) or written.
+
+    Attributes:
+        source: The file.
+        reason: What is wrong.
+    """
+
+    def __init__(self, source: str, reason: str) -> None:
+        super().__init__(f"{source}: {reason}", source=source)
+        self.reason = reason
 
 
 class TableError(FictloadError):
@@ -39,16 +68,14 @@ class TableError(FictloadError):
         joint: str | None = None,
         field: str | None = None,
     ) -> None:
-        self.source = source
-        self.joint = joint
-        self.field = field
-        self.reason = reason
         where = source
         if joint is not None:
             where += f": joint {joint}"
         if field is not None:
             where += f": field '{field}'"
-        super().__init__(f"{where}: {reason}")
+        super().__init__(f"{where}: {reason}", source=source, field=field)
+        self.joint = joint
+        self.reason = reason
 
 
 class ExtensionError(FictloadError):
@@ -64,7 +91,11 @@ class ModelError(FictloadError):
 
 
 class TaskError(FictloadError):
-    """A task file is invalid or inconsistent with its model."""
+    """A task file is invalid or inconsistent with its model.
+
+    The message leads with ``<task file>: field '<field>':`` when both are known; the
+    same are in ``source`` and ``field``.
+    """
 
 
 class SolverError(FictloadError):

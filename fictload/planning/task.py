@@ -19,9 +19,19 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import ExtensionError, TableError, TaskError, did_you_mean
+from ..exceptions import (
+    ConversionError,
+    ExtensionError,
+    FictloadError,
+    FileError,
+    ModelError,
+    TableError,
+    TaskError,
+    did_you_mean,
+)
+from ..files import read_structured_file
 from ..mechanics.loads import ExternalLoad
-from ..robot.dh_io import read_structured_file
+from ..models.bundled import bundled_models
 from ..robot.fictitious import FictitiousRequest, request_from_dict
 from ..robot.loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
 from ..robot.model import RobotModel
@@ -31,6 +41,16 @@ QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
 SOLVERS = ("sqp", "slsqp")
 HESSIANS = ("gauss_newton", "bfgs")
+# Upper bounds that keep a typo (samples: 41000000) from exhausting memory.
+MAX_SAMPLES = 100_000
+MAX_CONTROL_POINTS = 1_000
+MAX_DEGREE = 15
+MAX_ITERATIONS = 1_000_000
+
+
+def task_error(source: Any, fld: str, reason: str) -> TaskError:
+    """``<task file>: field '<fld>': <reason>``, with ``source`` and ``field`` set."""
+    return TaskError(f"{source}: field '{fld}': {reason}", source=str(source), field=fld)
 
 
 @dataclass(frozen=True, eq=False)
@@ -225,7 +245,7 @@ class _TaskReader:
         self.base = base
 
     def fail(self, fld: str, reason: str) -> TaskError:
-        return TaskError(f"{self.source}: field '{fld}': {reason}")
+        return task_error(self.source, fld, reason)
 
     def keys(self, data: Any, allowed: set[str], fld: str) -> Mapping[str, Any]:
         if not isinstance(data, Mapping):
@@ -255,9 +275,11 @@ class _TaskReader:
             raise self.fail(fld, f"expected text, got {value!r}")
         return value
 
-    def integer(self, value: Any, fld: str, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise self.fail(fld, f"expected an integer >= {minimum}, got {value!r}")
+    def integer(self, value: Any, fld: str, minimum: int, maximum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or \
+                not minimum <= value <= maximum:
+            raise self.fail(fld, f"expected an integer from {minimum} to {maximum}, "
+                                 f"got {value!r}")
         return value
 
     def vector(self, value: Any, fld: str, n: int = 3) -> tuple[float, ...]:
@@ -276,9 +298,13 @@ class _TaskReader:
         if text.startswith(EXAMPLE_ROBOT_DATA):
             try:
                 return resolve_source(text)
-            except FileNotFoundError as exc:
+            except ModelError as exc:
                 raise self.fail("model", str(exc)) from None
-        return (self.base / text).resolve()
+        path = (self.base / text).resolve()
+        bundled = bundled_models()
+        if not path.exists() and text in bundled:  # a bundled model's name: planar3r
+            return bundled[text]
+        return path
 
     def path(self, data: Any) -> Path3D:
         d = self.keys(data, {"type", "from", "to", "points", "timing", "tolerance"}, "path")
@@ -383,10 +409,16 @@ class _TaskReader:
             except ExtensionError as exc:
                 raise self.fail(f"fictitious[{i}]", str(exc)) from None
         spline = self.keys(d.get("spline", {}), {"degree", "control_points"}, "spline")
-        degree = self.integer(spline.get("degree", default(Task, "degree")), "spline.degree", 1)
+        degree = self.integer(spline.get("degree", default(Task, "degree")), "spline.degree",
+                              1, MAX_DEGREE)
+        rest = self.boolean(d.get("rest_to_rest", default(Task, "rest_to_rest")),
+                            "rest_to_rest")
+        # Rest-to-rest ties P1 to P0 and P_{n-2} to P_{n-1}: fewer than 4 leave nothing.
         ncp = self.integer(spline.get("control_points", default(Task, "control_points")),
-                           "spline.control_points", degree + 1)
-        samples = self.integer(d.get("samples", default(Task, "samples")), "samples", 3)
+                           "spline.control_points", max(degree + 1, 4 if rest else 0),
+                           MAX_CONTROL_POINTS)
+        samples = self.integer(d.get("samples", default(Task, "samples")), "samples", 3,
+                               MAX_SAMPLES)
         quad = self.choice(d.get("quadrature", default(Task, "quadrature")), QUADRATURES,
                            "quadrature")
         if quad == "simpson" and samples % 2 == 0:
@@ -432,7 +464,7 @@ class _TaskReader:
             name=self.choice(solver.get("name", default(SolverOptions, "name")), SOLVERS,
                              "solver.name"),
             max_iter=self.integer(solver.get("max_iter", default(SolverOptions, "max_iter")),
-                                  "solver.max_iter", 1),
+                                  "solver.max_iter", 1, MAX_ITERATIONS),
             tolerance=self.number(solver.get("tolerance", default(SolverOptions, "tolerance")),
                                   "solver.tolerance", True),
             feasibility=self.number(solver.get("feasibility",
@@ -461,9 +493,7 @@ class _TaskReader:
             model=model, duration=self.number(d["duration"], "duration", True),
             samples=samples, fictitious=tuple(requests), quadrature=quad, degree=degree,
             control_points=ncp,
-            rest_to_rest=self.boolean(d.get("rest_to_rest", default(Task, "rest_to_rest")),
-                                      "rest_to_rest"),
-            cost=cost, metabolic=metabolic,
+            rest_to_rest=rest, cost=cost, metabolic=metabolic,
             end_effector=ee_link, point=point, path=path, orientation=orientation,
             loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
             initial_guess=guess, constraint_load_limits=cl_limits,
@@ -479,7 +509,8 @@ def task_from_dict(data: Mapping[str, Any], base: Path = Path("."),
     try:
         return _TaskReader(source, base).task(data)
     except ValueError as exc:  # ExternalLoad validation
-        raise TaskError(f"{source}: {exc}") from None
+        raise TaskError(f"{source}: field 'loads': {exc}", source=source,
+                        field="loads") from None
 
 
 def load_task(path: str | Path) -> Task:
@@ -491,15 +522,73 @@ def load_task(path: str | Path) -> Task:
     path = Path(path)
     try:
         data = read_structured_file(path)
-    except TableError as exc:
-        raise TaskError(str(exc)) from None
+    except FileError as exc:
+        raise TaskError(str(exc), source=exc.source) from None
     return task_from_dict(data, path.parent, str(path))
 
 
 def task_models(task: Task) -> tuple[RobotModel, RobotModel]:
     """(model with the task's fictitious joints, model without) for a task, with the
-    task's gravity if it sets one (see :func:`fictload.robot.loading.load_models`)."""
+    task's gravity if it sets one (see :func:`fictload.robot.loading.load_models`).
+
+    Raises:
+        TaskError: The model file is invalid, or a joint named in ``fictitious``,
+            ``lock``, ``keep``, ``constraint_load_limits`` or ``constraint_load_weight``
+            is not in it (or has no fictitious rows of the needed kind); the message
+            names the task file and the field, with a did-you-mean.
+    """
     if (task.lock or task.keep) and task.model.suffix.lower() != ".urdf":
-        raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
-    return load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,
-                       gravity=task.gravity)
+        raise task_error(task.source, "lock" if task.lock else "keep",
+                         "only URDF models can be reduced")
+    try:
+        models = load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,
+                             gravity=task.gravity)
+    except (TableError, ConversionError) as exc:
+        raise task_error(task.source, "model", str(exc)) from None
+    except (ExtensionError, ModelError) as exc:
+        raise _name_error(task, exc) from None
+    check_constraint_load_fields(task, models[0])
+    return models
+
+
+def _name_error(task: Task, exc: FictloadError) -> TaskError:
+    """The task field behind a failed request / lock / keep, found on the bare model."""
+    try:
+        names = load_models(task.model)[1].names
+    except FictloadError:  # pragma: no cover - the same file just loaded up to the request
+        return task_error(task.source, "fictitious", str(exc))
+    for fld, wanted in (("fictitious", [r.at for r in task.fictitious]),
+                        ("lock", task.lock), ("keep", task.keep)):
+        for i, name in enumerate(wanted):
+            if name not in names:
+                return task_error(task.source, f"{fld}[{i}]",
+                                  f"no joint '{name}' in {task.model.name}"
+                                  f"{did_you_mean(name, names)}")
+    fld = "fictitious" if isinstance(exc, ExtensionError) else ("lock" if task.lock else "keep")
+    return task_error(task.source, fld, str(exc))
+
+
+def check_constraint_load_fields(task: Task, robot: RobotModel) -> None:
+    """Constraint-load bounds and weights need fictitious rows of their kind at the joint.
+
+    Raises:
+        TaskError: Naming the task file and the field.
+    """
+    wanted = [(f"constraint_load_limits.{joint}.{kind}", joint, kind)
+              for joint, spec in task.constraint_load_limits.items() for kind in spec]
+    wanted += [(f"constraint_load_weight.{joint}", joint, "force")
+               for joint in task.constraint_load_weight]
+    for fld, joint, kind in wanted:
+        site = robot.sites.get(joint)
+        prefix = kind[0]
+        if site is None or not any(r.component.startswith(prefix) for r in site.rows):
+            where = (f"joint {joint} has fictitious joints for "
+                     f"{', '.join(r.component for r in site.rows)} only" if site is not None
+                     and site.rows else f"joint {joint} has no fictitious joints")
+            if joint not in robot.names:
+                where = f"no joint '{joint}' in the model{did_you_mean(joint, robot.names)}"
+            raise task_error(task.source, fld,
+                             f"a constraint-load {kind} needs fictitious joints with "
+                             f"{prefix}x/{prefix}y/{prefix}z components at {joint}, but {where}; "
+                             "add "
+                             f"{{at: {joint}}} under 'fictitious'")

@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ..exceptions import TableError, did_you_mean
+from ..exceptions import FileError, TableError, did_you_mean
+from ..files import read_structured_file
 from .dh import (
     COMPONENTS,
     CONVENTIONS,
@@ -316,21 +317,6 @@ def table_from_dict(data: Mapping[str, Any], source: str = "<dict>",
     return _Reader(source, strict).table(data)
 
 
-def read_structured_file(path: Path) -> Any:
-    """Parse a YAML or JSON file, raising :class:`TableError` on syntax errors."""
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise TableError(str(path), f"cannot read file ({exc.strerror})") from exc
-    try:
-        if path.suffix.lower() == ".json":
-            return json.loads(text)
-        return yaml.safe_load(text)
-    except (yaml.YAMLError, json.JSONDecodeError) as exc:
-        raise TableError(str(path), f"not valid {path.suffix.lstrip('.') or 'YAML'}: "
-                         f"{' '.join(str(exc).split())}") from exc
-
-
 def load_table(path: str | Path, strict: bool = False) -> DHTable:
     """Load and validate a DH table file (YAML, or JSON by ``.json`` suffix).
 
@@ -338,7 +324,11 @@ def load_table(path: str | Path, strict: bool = False) -> DHTable:
         TableError: The file is missing, unparsable, or not a valid table.
     """
     path = Path(path)
-    table = table_from_dict(read_structured_file(path), str(path), strict)
+    try:
+        data = read_structured_file(path)
+    except FileError as exc:
+        raise TableError(exc.source, exc.reason) from None
+    table = table_from_dict(data, str(path), strict)
     return replace(table, path=path)
 
 

@@ -242,6 +242,13 @@ def reporting_offset(convention: str, joint: DHJoint) -> np.ndarray:
     return row_transform(convention, theta, d, a, alpha)
 
 
+def site_parent_link(table: DHTable, joint_name: str) -> str:
+    """URDF link on the parent side of real joint ``joint_name``'s group (J is fixed to it
+    at q = 0): ``base_link`` for the first joint."""
+    start = table.group_owner().index(joint_name)  # first row of the joint's group
+    return "base_link" if start == 0 else table.link_name(start - 1)
+
+
 def _axis_of(component: str) -> str:
     return component[1]
 

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError
+from ..exceptions import ModelError, did_you_mean
 from .dh_io import load_table
 from .fictitious import FictitiousRequest
 from .model import RobotModel, model_from_table
@@ -46,12 +46,23 @@ def resolve_source(source: str | os.PathLike) -> Path:
     """A model path, with ``example-robot-data:<relative path>`` resolved.
 
     Raises:
-        FileNotFoundError: example-robot-data is named but not installed.
+        ModelError: example-robot-data is named but not installed, or has no such file
+            (the message shows its robots folder).
     """
     text = os.fspath(source)
-    if text.startswith(EXAMPLE_ROBOT_DATA):
-        return example_robots_dir() / text[len(EXAMPLE_ROBOT_DATA):]
-    return Path(text)
+    if not text.startswith(EXAMPLE_ROBOT_DATA):
+        return Path(text)
+    try:
+        robots = example_robots_dir()
+    except FileNotFoundError as exc:
+        raise ModelError(f"{text}: {exc}", source=text) from None
+    relative = text[len(EXAMPLE_ROBOT_DATA):].lstrip("/")
+    path = robots / relative
+    if not relative or not path.is_file():
+        near = sorted(str(p.relative_to(robots)) for p in robots.rglob("*.urdf"))
+        raise ModelError(f"{text}: no such file in example-robot-data's robots folder "
+                         f"{robots}{did_you_mean(relative, near)}", source=text)
+    return path
 
 
 def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousRequest] = (), *,

@@ -23,9 +23,11 @@ from .fictitious import (
     constraint_map,
     extend,
     reporting_offset,
+    site_parent_link,
 )
 from .joint_terms import JointTerms
 from .urdf import UNLIMITED, table_to_urdf_string
+from .urdfdom import build_model, read_urdf_text
 
 
 @dataclass(frozen=True, eq=False)
@@ -167,10 +169,7 @@ def model_from_table(table: DHTable,
     if requests:
         table = extend(table, requests)
     urdf = table_to_urdf_string(table)
-    try:
-        model = pin.buildModelFromXML(urdf)
-    except (RuntimeError, ValueError) as exc:  # pragma: no cover - generator bug guard
-        raise ConversionError(f"Pinocchio rejected the URDF of '{table.name}': {exc}") from exc
+    model = build_model(urdf, f"the URDF of table '{table.name}'")
     model.gravity = pin.Motion(np.asarray(table.gravity, float), np.zeros(3))
     names, _ = _joint_arrays(model)
     if list(names) != table.names:
@@ -203,12 +202,10 @@ def dh_site(table: DHTable, joint_name: str, frame: str = "child",
             rows: tuple[ConstraintRow, ...] = ()) -> ConstraintSite:
     """Reporting frame of any real joint of a DH table (with or without fictitious rows)."""
     index = table.index(joint_name)
-    start = table.group_owner().index(joint_name)  # first row of the joint's group
-    parent_frame = "base_link" if start == 0 else table.link_name(start - 1)
     joint = table.joints[index]
     return ConstraintSite(
         joint=joint_name, index=index, joint_type=joint.type, frame=frame,
-        parent_frame=parent_frame,
+        parent_frame=site_parent_link(table, joint_name),
         offset=pin.SE3(reporting_offset(table.convention, joint)), rows=rows)
 
 
@@ -219,15 +216,8 @@ def model_from_urdf(path: str | Path) -> RobotModel:
         ConversionError: The file does not parse or has multi-DOF joints.
     """
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ConversionError(f"{path}: cannot read ({exc.strerror})") from exc
-    try:
-        model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as exc:
-        raise ConversionError(f"{path}: not a valid URDF ({' '.join(str(exc).split())})") \
-            from exc
+    text = read_urdf_text(path)
+    model = build_model(text, str(path))
     names, _ = _joint_arrays(model)
     effort = np.where(model.effortLimit >= UNLIMITED, np.inf, model.effortLimit)
     return RobotModel(model=model, urdf=text, names=names,

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 from .dh import DHTable
 from .fictitious import constraint_map
+from .model import RobotModel
 
 
 def format_angle(value: float) -> str:
@@ -82,3 +83,23 @@ def format_mapping(table: DHTable) -> str:
     if not rows:
         return "no fictitious joints"
     return _grid(["#", "fictitious joint", "measures joint", "component", "frame"], rows)
+
+
+def format_model(robot: RobotModel, source: str) -> str:
+    """Joints of a Pinocchio model (from a URDF): type, limits, effort, moved mass, and
+    which joints are fictitious and what they measure."""
+    model = robot.model
+    fictitious = {r.name: r for r in robot.fictitious}
+    rows = []
+    for i, name in enumerate(robot.names):
+        jid = model.getJointId(name)
+        kind = model.joints[jid].shortname().removeprefix("JointModel")
+        row = fictitious.get(name)
+        role = "real" if row is None else f"fictitious: {row.joint} {row.component} ({row.frame})"
+        effort = "-" if not math.isfinite(robot.effort[i]) else f"{robot.effort[i]:g}"
+        rows.append([str(i + 1), name, kind, f"[{_num(robot.lower[i])}, {_num(robot.upper[i])}]",
+                     effort, f"{model.inertias[jid].mass:g}", role])
+    head = (f"{model.name} ({source}: {robot.nv} joints, {len(robot.fictitious)} fictitious, "
+            f"total mass {sum(i.mass for i in model.inertias):g} kg)")
+    return head + "\n" + _grid(["#", "joint", "type", "limits", "effort", "body mass [kg]",
+                                "role"], rows)

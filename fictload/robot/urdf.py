@@ -26,6 +26,8 @@ from lxml import etree
 
 from ..exceptions import ConversionError
 from .dh import DHTable, rot_x, rot_z, row_transform, trans
+from .fictitious import reporting_offset, site_parent_link
+from .urdf_metadata import RecordedConstraint, add_constraint_elements
 
 UNLIMITED = 1e9
 """Effort [N m or N] and velocity written when the table gives none: URDF requires both."""
@@ -122,6 +124,12 @@ def table_to_urdf_string(table: DHTable) -> str:
     root = tree.getroot()
     for i, line in enumerate(_header(table)):
         root.insert(i, etree.Comment(line.replace("--", "- -")))
+    add_constraint_elements(root, {
+        j.name: RecordedConstraint(
+            j.name, j.constraint.joint, j.constraint.component, j.constraint.frame,
+            site_parent_link(table, j.constraint.joint),
+            reporting_offset(table.convention, table.joints[table.index(j.constraint.joint)]))
+        for j in table.joints if j.constraint is not None})
     text = etree.tostring(tree, pretty_print=True, xml_declaration=True,
                           encoding="utf-8").decode()
     return text

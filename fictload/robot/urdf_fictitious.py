@@ -56,7 +56,7 @@ import difflib
 import io
 import os
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -71,6 +71,13 @@ from .fictitious import ConstraintRow, FictitiousRequest, _check_words, parse_re
 from .joint_terms import JointTerms
 from .model import ConstraintSite, RobotModel, _joint_arrays
 from .urdf import UNLIMITED
+from .urdf_metadata import (
+    RecordedConstraint,
+    add_constraint_elements,
+    read_constraint_elements,
+    records_by_joint,
+)
+from .urdfdom import build_model, read_urdf_text
 
 __all__ = [
     "FictitiousSite",
@@ -163,7 +170,6 @@ class FictitiousSite:
         frame: ``"child"`` or ``"parent"``.
         parent_link: Parent link P of the real joint.
         offset: Reporting frame J at q = 0 in P, ``O R_align``, shape (4, 4).
-        align: ``R_align``, shape (3, 3).
         components: Measured components, in chain order.
         names: Fictitious joint names ``<joint>_fict_<component>``, in chain order.
     """
@@ -173,7 +179,6 @@ class FictitiousSite:
     frame: str
     parent_link: str
     offset: np.ndarray
-    align: np.ndarray
     components: tuple[str, ...]
     names: tuple[str, ...]
 
@@ -229,6 +234,7 @@ class _Document:
     extras: list[etree._Element]  # top-level elements yourdfpy ignores
     comments: list[str]  # leading comments
     joint_tags: dict[str, list[etree._Element]]  # per joint: mimic, safety_controller, ...
+    constraints: dict[str, RecordedConstraint] = field(default_factory=dict)
 
 
 def _parse_text(text: str, source: str) -> _Document:
@@ -240,6 +246,7 @@ def _parse_text(text: str, source: str) -> _Document:
     if root.tag != "robot":
         raise ConversionError(f"{source}: not a valid URDF (root element is <{root.tag}>, "
                               "expected <robot>)")
+    build_model(text if isinstance(text, str) else data.decode(), source)  # urdfdom's word first
     try:
         urdf = yourdfpy.URDF.load(io.BytesIO(data), build_scene_graph=False,
                                   load_meshes=False, filename_handler=_same_name)
@@ -260,7 +267,8 @@ def _parse_text(text: str, source: str) -> _Document:
                 extras.append(copy.deepcopy(child))
     joint_tags = {j.get("name"): [copy.deepcopy(e) for e in j if e.tag in _KEPT_JOINT_TAGS]
                   for j in root.findall("joint")}
-    return _Document(urdf.robot, source, extras, comments, joint_tags)
+    constraints = {r.name: r for r in read_constraint_elements(root, source)}
+    return _Document(urdf.robot, source, extras, comments, joint_tags, constraints)
 
 
 def _same_name(name: str) -> str:
@@ -277,11 +285,7 @@ def _read(source_obj: URDFSource, source: str | None) -> _Document:
         and Path(source_obj).is_file()
     if isinstance(source_obj, os.PathLike) or is_file_name:
         path = Path(source_obj)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ConversionError(f"{path}: cannot read ({exc.strerror})") from None
-        return _parse_text(text, source or str(path))
+        return _parse_text(read_urdf_text(path), source or str(path))
     if isinstance(source_obj, str):
         if not source_obj.lstrip().startswith("<"):
             raise ConversionError(f"{source or 'URDF text'}: neither URDF text nor an "
@@ -319,6 +323,7 @@ def _write(doc: _Document, header: Sequence[str] = ()) -> str:
     for i, line in enumerate([*doc.comments, *header]):
         root.insert(i, etree.Comment(line.replace("--", "- -")))
     root.extend(copy.deepcopy(e) for e in doc.extras)
+    add_constraint_elements(root, doc.constraints)
     return etree.tostring(tree, pretty_print=True, xml_declaration=True,
                           encoding="utf-8").decode()
 
@@ -344,6 +349,10 @@ def _check_request(doc: _Document, request: FictitiousRequest) -> tuple[str, ...
     """Validate one request against the robot; returns the components to insert."""
     joints = {j.name: j for j in doc.robot.joints}
     joint = joints.get(request.at)
+    if request.at in {r.joint for r in doc.constraints.values()}:
+        raise ExtensionError(f"{doc.source}: joint {request.at} already has fictitious "
+                             "joints recorded in the file; request other joints, or start "
+                             "from the URDF without them")
     if joint is None:
         movable = [j.name for j in doc.robot.joints if j.type in MOVABLE]
         raise ExtensionError(f"{doc.source}: no joint '{request.at}'"
@@ -418,9 +427,41 @@ def _insert(doc: _Document, joint_name: str, components: Sequence[str],
         real.parent, real.origin = links[-1], unalign4
         robot.joints[position:position] = chain
     robot.links.extend(yourdfpy.Link(name=n) for n in new_links)
-    return FictitiousSite(joint=joint_name, joint_type=real.type, frame=side,
-                          parent_link=parent, offset=origin @ align4, align=align,
+    site = FictitiousSite(joint=joint_name, joint_type=real.type, frame=side,
+                          parent_link=parent, offset=origin @ align4,
                           components=tuple(components), names=names)
+    doc.constraints.update(_records(site))
+    return site
+
+
+def _records(site: FictitiousSite) -> dict[str, RecordedConstraint]:
+    return {n: RecordedConstraint(n, site.joint, c, site.frame, site.parent_link, site.offset)
+            for n, c in zip(site.names, site.components, strict=True)}
+
+
+def _recorded_sites(doc: _Document) -> tuple[FictitiousSite, ...]:
+    """The fictitious joints the file itself records (a URDF written by fictload)."""
+    joints = {j.name: j for j in doc.robot.joints}
+    sites = []
+    for joint, records in records_by_joint(doc.constraints.values()).items():
+        real = joints.get(joint)
+        first = records[0]
+        bad = next((r.name for r in records if r.name not in joints
+                    or joints[r.name].type not in MOVABLE), None)
+        if real is None or real.type not in MOVABLE or bad is not None:
+            raise ConversionError(f"{doc.source}: <fictload:constraint> of joint "
+                                  f"{bad or first.name} refers to joint {joint}, which is not "
+                                  "a revolute or prismatic joint of the file",
+                                  source=doc.source, field=bad or first.name)
+        if any(r.frame != first.frame or r.parent_link != first.parent_link
+               or not np.allclose(r.offset, first.offset, atol=1e-9) for r in records):
+            raise ConversionError(f"{doc.source}: the fictitious joints of {joint} record "
+                                  "different reporting frames", source=doc.source, field=joint)
+        sites.append(FictitiousSite(joint=joint, joint_type=real.type, frame=first.frame,
+                                    parent_link=first.parent_link, offset=first.offset,
+                                    components=tuple(r.component for r in records),
+                                    names=tuple(r.name for r in records)))
+    return tuple(sites)
 
 
 def _plan(doc: _Document, requests: Iterable[RequestLike]
@@ -481,11 +522,7 @@ def add_fictitious(urdf_text_or_robot: URDFSource, requests: Iterable[RequestLik
 def _model(text: str, source: str, sites: Sequence[FictitiousSite],
            with_rows: bool) -> RobotModel:
     """RobotModel of URDF text (gravity -9.81 z, as :func:`~.model.model_from_urdf`)."""
-    try:
-        model = pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as exc:
-        raise ConversionError(f"{source}: Pinocchio rejected the URDF "
-                              f"({' '.join(str(exc).split())})") from None
+    model = build_model(text, source)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
     names, _ = _joint_arrays(model)
     effort = np.where(model.effortLimit >= UNLIMITED, np.inf, model.effortLimit)
@@ -501,16 +538,19 @@ def _build(path: str | os.PathLike, requests: Iterable[RequestLike], insert: boo
            lock: Sequence[str], keep: Sequence[str] | None,
            reference: Mapping[str, float] | None) -> RobotModel:
     path = Path(path)
-    try:
-        original = path.read_text()
-    except OSError as exc:
-        raise ConversionError(f"{path}: cannot read ({exc.strerror})") from None
+    original = read_urdf_text(path)
     doc = _parse_text(original, str(path))
+    recorded = _recorded_sites(doc)
+    # The oracle model is built from the file as it is, not from our rewrite of it; joints
+    # the file records as fictitious are fixed in it (held at zero, they move nothing).
+    oracle = original if not recorded else _write(_fixed(copy.deepcopy(doc), {
+        name: 0.0 for site in recorded for name in site.names}))
     plan = _plan(doc, requests)
-    sites = tuple(_insert(doc, r.at, comps, r.frame) for r, comps in plan)
-    # The oracle model is built from the file as it is, not from our rewrite of it.
-    text = _write(doc, _header(sites)) if insert else original
-    robot = _model(text, str(path), sites, with_rows=insert)
+    inserted = tuple(_insert(doc, r.at, comps, r.frame) for r, comps in plan)
+    text = oracle
+    if insert:
+        text = _write(doc, _header(inserted)) if inserted else original
+    robot = _model(text, str(path), recorded + inserted, with_rows=insert)
     if lock or keep is not None:
         robot = reduce_model(robot, lock, keep=keep, reference=reference)
     return robot
@@ -637,7 +677,14 @@ def _check_lock(robot: RobotModel, lock: Sequence[str],
 
 def _locked_urdf(robot: RobotModel, values: Mapping[str, float]) -> str:
     """URDF text of ``robot`` with the joints in ``values`` fixed at those values."""
-    doc = _read(robot.urdf, f"model '{robot.model.name}'")
+    doc = _fixed(_read(robot.urdf, f"model '{robot.model.name}'"), values)
+    listing = ", ".join(f"{n} = {v:.17g}" for n, v in values.items())
+    return _write(doc, [f" locked by fictload (fixed joints at these values, rad or m): "
+                        f"{listing} "])
+
+
+def _fixed(doc: _Document, values: Mapping[str, float]) -> _Document:
+    """``doc`` (changed in place) with the joints in ``values`` fixed at those values."""
     for joint in doc.robot.joints:
         if joint.name in values:
             joint.origin = _origin(joint) @ _motion(joint.type, _joint_axis(joint),
@@ -645,9 +692,8 @@ def _locked_urdf(robot: RobotModel, values: Mapping[str, float]) -> str:
             joint.type, joint.axis, joint.limit, joint.dynamics = "fixed", None, None, None
             joint.mimic = joint.safety_controller = joint.calibration = None
             doc.joint_tags[joint.name] = []
-    listing = ", ".join(f"{n} = {v:.17g}" for n, v in values.items())
-    return _write(doc, [f" locked by fictload (fixed joints at these values, rad or m): "
-                        f"{listing} "])
+            doc.constraints.pop(joint.name, None)
+    return doc
 
 
 def reduce_model(robot: RobotModel, lock: Sequence[str] = (), *,

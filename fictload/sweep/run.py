@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import sys
 import threading
 import time
@@ -14,13 +15,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..exceptions import FictloadError, SweepError, TableError, TaskError
-from ..files import write_text_atomic
+from ..exceptions import FictloadError, FileError, SweepError, TaskError
+from ..files import check_writable, read_structured_file, write_text_atomic
 from .grammar import SweepParameter, case_label, expand_cases, parse_sets
 from .report import plot_sweep, summary_table
 
 _FORCES = ("fx", "fy", "fz")
 _MOMENTS = ("mx", "my", "mz")
+CONNECT_TIMEOUT = 10.0  # [s] to reach a Dask scheduler
 _PLOT_LOCK = threading.Lock()  # pyplot is not thread-safe (Dask workers with threads)
 
 
@@ -147,19 +149,25 @@ def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base:
         TaskError: One line naming the case, its values and the field.
     """
     from ..planning.planner import check_task, effort_limits
-    from ..planning.task import task_from_dict, task_models
+    from ..planning.task import check_constraint_load_fields, task_from_dict, task_models
+    from ..planning.transcription import Transcription
 
     models: dict[tuple[Any, ...], Any] = {}
     for index, (values, mapping) in enumerate(cases):
         try:
             task = task_from_dict(mapping, base, source)
-            key = (task.model, task.fictitious, task.lock)
+            key = (task.model, task.fictitious, task.lock, task.keep, task.gravity)
             if key not in models:
                 models[key] = task_models(task)[0]
-            check_task(task, models[key])
-            effort_limits(task, models[key])
+            robot = models[key]
+            check_constraint_load_fields(task, robot)
+            check_task(task, robot)
+            # What plan() builds before it solves: the transcription checks the rest
+            # (constraint-load rows, maintenance heat sizes, ...).
+            Transcription(task, robot, effort_limits(task, robot))
         except FictloadError as exc:
-            raise TaskError(f"case {index} ({case_label(values)}): {exc}") from None
+            raise TaskError(f"case {index} ({case_label(values)}): {exc}",
+                            source=exc.source, field=exc.field) from None
 
 
 def _executor_rows(jobs: list[tuple[Any, ...]], workers: int,
@@ -183,16 +191,41 @@ def _executor_rows(jobs: list[tuple[Any, ...]], workers: int,
             raise
 
 
-def _dask_rows(jobs: list[tuple[Any, ...]], scheduler: Any,
-               done: Callable[[int, dict[str, Any]], None]) -> None:
+_ADDRESS = re.compile(r"(tcp|tls|ws|wss|ucx)://(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
+
+
+def connect(scheduler: Any, timeout: float | None = None) -> Any:
+    """A ``dask.distributed.Client`` for ``scheduler``, checked before anything runs.
+
+    Args:
+        scheduler: ``tcp://host:port`` (or tls, ws, wss, ucx), or anything ``Client``
+            accepts (a ``LocalCluster``).
+        timeout: Seconds to wait for the scheduler [s] (default ``CONNECT_TIMEOUT``).
+
+    Raises:
+        SweepError: A malformed address (at once) or an unreachable scheduler.
+    """
+    if isinstance(scheduler, str):
+        match = _ADDRESS.fullmatch(scheduler.strip())
+        if match is None or not 0 < int(match.group(3)) < 65536:
+            raise SweepError(f"--scheduler {scheduler!r}: expected an address like "
+                             "tcp://host:8786 (scheme tcp, tls, ws, wss or ucx; port "
+                             "1-65535)")
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dependency declared
         raise SweepError(f"--scheduler needs dask.distributed ({exc})") from None
     try:
-        client = Client(scheduler, timeout=30, set_as_default=False)
+        return Client(scheduler, timeout=timeout or CONNECT_TIMEOUT, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise SweepError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
+        raise SweepError(f"cannot connect to the Dask scheduler {scheduler}: "
+                         f"{' '.join(str(exc).split())}") from None
+
+
+def _dask_rows(jobs: list[tuple[Any, ...]], client: Any,
+               done: Callable[[int, dict[str, Any]], None]) -> None:
+    from dask.distributed import as_completed
+
     with client:
         token = f"{os.getpid()}-{time.time_ns()}"
         futures = {client.submit(run_case, *job, key=f"fictload-case-{job[0]}-{token}",
@@ -245,15 +278,14 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         TaskError: Bad --set or an invalid case (nothing is run).
         SweepError: Bad output folder or scheduler.
     """
-    from ..robot.dh_io import read_structured_file
-
     task_path = Path(task_path)
     try:
         data = read_structured_file(task_path)
-    except TableError as exc:
-        raise TaskError(str(exc)) from None
+    except FileError as exc:
+        raise TaskError(str(exc), source=exc.source) from None
     if not isinstance(data, dict):
-        raise TaskError(f"{task_path}: expected a mapping of task fields")
+        raise TaskError(f"{task_path}: expected a mapping of task fields",
+                        source=str(task_path))
     if solver is not None and solver not in ("sqp", "slsqp"):
         raise SweepError(f"solver: expected sqp or slsqp, got {solver!r}")
     if workers is not None and workers < 1:
@@ -264,11 +296,17 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
     validate_cases(cases, base, str(task_path))
 
     outdir = Path(outdir)
-    if outdir.exists() and not outdir.is_dir():
-        raise SweepError(f"{outdir}: exists and is not a folder")
+    try:
+        check_writable(outdir, folder=True)
+    except FileError as exc:
+        raise SweepError(str(exc), source=exc.source) from None
+    # Connected before OUTDIR is touched: an unreachable cluster leaves nothing behind.
+    client = connect(scheduler) if scheduler is not None else None
     try:
         outdir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
+        if client is not None:
+            client.close()
         raise SweepError(f"{outdir}: cannot create the folder ({exc.strerror})") from None
     root = outdir.resolve()
     folders = [case_folder(i, len(cases)) for i in range(len(cases))]
@@ -294,8 +332,8 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
             bad = sum(r["status"] != "optimal" for r in rows.values())
             bar.set_postfix_str(f"{bad} not optimal" if bad else "all optimal")
 
-        if scheduler is not None:
-            _dask_rows(jobs, scheduler, done)
+        if client is not None:
+            _dask_rows(jobs, client, done)
         else:
             count = min(workers or os.cpu_count() or 1, len(jobs))
             _executor_rows(jobs, count, done)
