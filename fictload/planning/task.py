@@ -39,7 +39,7 @@ from ..robot.model import RobotModel
 TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
-SOLVERS = ("sqp", "slsqp")
+SOLVERS = ("sqp", "slsqp", "ipopt")
 HESSIANS = ("gauss_newton", "bfgs")
 # Upper bounds that keep a typo (samples: 41000000) from exhausting memory.
 MAX_SAMPLES = 100_000
