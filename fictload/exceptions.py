@@ -14,7 +14,10 @@ from collections.abc import Iterable
 
 def did_you_mean(word: str, options: Iterable[str]) -> str:
     """`` (did you mean 'x'?)`` for the closest of ``options`` to ``word``, or ``""``."""
-    close = difflib.get_close_matches(word, list(options), n=1)
+    options = list(options)
+    close = difflib.get_close_matches(word, options, n=1)
+    if not close and len(word) >= 3:  # abbreviations difflib misses: tol -> tolerance
+        close = [o for o in options if o.startswith(word)][:1]
     return f" (did you mean '{close[0]}'?)" if close else ""
 
 
