@@ -78,7 +78,8 @@ def test_check_reports_paper_infeasibility(tmp_path, capsys):
     code = main(["check", str(task), "--quiet"])
     out = capsys.readouterr().out
     assert code == 1
-    assert "infeasible" in out and "joint j1" in out and "t = 2 s" in out
+    # `check` is the static screen: it flags, the dynamic certificate (plan) decides
+    assert "static screen flags" in out and "joint j1" in out and "t = 2 s" in out
     # about 1 % over joint 1's limit near the end of the path (the paper's case)
     percent = float(out.split("needs ")[1].split(" %")[0])
     assert 0.8 < percent < 1.2

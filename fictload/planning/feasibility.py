@@ -211,7 +211,7 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
     if progress:
         progress(f"phase-1: minimising the largest constraint violation of the dynamic "
                  f"problem from {100 * w0[-1]:.3g} % ({problem.n_in} rows)")
-    options = SQPOptions(max_iter=max_iter, kkt_tol=kkt_tol, feas_tol=0.1 * tolerance)
+    options = SQPOptions(max_iter=max_iter, tolerance=kkt_tol, feasibility=0.1 * tolerance)
     solved = solve_slsqp(problem, w0, options)
     result = _result(transcription, solved, rows, tolerance, time.perf_counter() - started)
     if progress:

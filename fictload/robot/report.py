@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from .dh import DHTable
 from .fictitious import constraint_map
-from .model import RobotModel
+
+if TYPE_CHECKING:  # the CLI imports this module at start-up: no Pinocchio/URDF stack here
+    from .model import RobotModel
 
 
 def format_angle(value: float) -> str:
