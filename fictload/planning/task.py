@@ -13,15 +13,25 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..exceptions import ExtensionError, TableError, TaskError
+from ..exceptions import (
+    ConversionError,
+    ExtensionError,
+    FictloadError,
+    FileError,
+    ModelError,
+    TableError,
+    TaskError,
+    did_you_mean,
+)
+from ..files import read_structured_file
 from ..mechanics.loads import ExternalLoad
-from ..robot.dh import _did_you_mean, read_structured_file
+from ..models.bundled import bundled_models
 from ..robot.fictitious import FictitiousRequest, request_from_dict
 from ..robot.loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
 from ..robot.model import RobotModel
@@ -29,8 +39,18 @@ from ..robot.model import RobotModel
 TIMINGS = ("quintic", "cubic", "linear", "free")
 QUADRATURES = ("trapezoid", "simpson")
 COSTS = ("energy", "metabolic")
-SOLVERS = ("sqp", "slsqp")
+SOLVERS = ("sqp", "slsqp", "ipopt")
 HESSIANS = ("gauss_newton", "bfgs")
+# Upper bounds that keep a typo (samples: 41000000) from exhausting memory.
+MAX_SAMPLES = 100_000
+MAX_CONTROL_POINTS = 1_000
+MAX_DEGREE = 15
+MAX_ITERATIONS = 1_000_000
+
+
+def task_error(source: Any, fld: str, reason: str) -> TaskError:
+    """``<task file>: field '<fld>': <reason>``, with ``source`` and ``field`` set."""
+    return TaskError(f"{source}: field '{fld}': {reason}", source=str(source), field=fld)
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,9 +101,9 @@ class Orientation:
         tolerance: Allowed angle between them [rad].
     """
 
-    axis: str
     direction: tuple[float, float, float]
-    tolerance: float
+    axis: str = "z"
+    tolerance: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -207,6 +227,12 @@ class Task:
         return replace(self, **changes)
 
 
+def default(cls: type, name: str) -> Any:
+    """The default of dataclass field ``name``: the one place task defaults are written."""
+    spec = next(f for f in fields(cls) if f.name == name)
+    return spec.default_factory() if spec.default is MISSING else spec.default
+
+
 _TASK_KEYS = {"model", "fictitious", "duration", "samples", "quadrature", "spline",
               "rest_to_rest", "cost", "end_effector", "path", "orientation", "loads",
               "torque_limits", "initial_guess", "solver", "constraint_load_limits",
@@ -219,7 +245,7 @@ class _TaskReader:
         self.base = base
 
     def fail(self, fld: str, reason: str) -> TaskError:
-        return TaskError(f"{self.source}: field '{fld}': {reason}")
+        return task_error(self.source, fld, reason)
 
     def keys(self, data: Any, allowed: set[str], fld: str) -> Mapping[str, Any]:
         if not isinstance(data, Mapping):
@@ -227,7 +253,7 @@ class _TaskReader:
         for key in data:
             if key not in allowed:
                 raise self.fail(f"{fld}.{key}" if fld else str(key),
-                                f"unknown key{_did_you_mean(str(key), sorted(allowed))}")
+                                f"unknown key{did_you_mean(str(key), sorted(allowed))}")
         return data
 
     def number(self, value: Any, fld: str, positive: bool = False) -> float:
@@ -238,9 +264,22 @@ class _TaskReader:
             raise self.fail(fld, f"expected a positive number, got {value}")
         return float(value)
 
-    def integer(self, value: Any, fld: str, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-            raise self.fail(fld, f"expected an integer >= {minimum}, got {value!r}")
+    def boolean(self, value: Any, fld: str) -> bool:
+        # bool("no") is True: a quoted or misspelt flag must not flip silently.
+        if not isinstance(value, bool):
+            raise self.fail(fld, f"expected true or false, got {value!r}")
+        return value
+
+    def text(self, value: Any, fld: str) -> str:
+        if not isinstance(value, str):
+            raise self.fail(fld, f"expected text, got {value!r}")
+        return value
+
+    def integer(self, value: Any, fld: str, minimum: int, maximum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or \
+                not minimum <= value <= maximum:
+            raise self.fail(fld, f"expected an integer from {minimum} to {maximum}, "
+                                 f"got {value!r}")
         return value
 
     def vector(self, value: Any, fld: str, n: int = 3) -> tuple[float, ...]:
@@ -251,7 +290,7 @@ class _TaskReader:
     def choice(self, value: Any, options: Sequence[str], fld: str) -> str:
         if value not in options:
             raise self.fail(fld, f"expected one of {', '.join(options)}, got {value!r}"
-                            f"{_did_you_mean(str(value), options)}")
+                            f"{did_you_mean(str(value), options)}")
         return value
 
     def _model_path(self, text: str) -> Path:
@@ -259,9 +298,13 @@ class _TaskReader:
         if text.startswith(EXAMPLE_ROBOT_DATA):
             try:
                 return resolve_source(text)
-            except FileNotFoundError as exc:
+            except ModelError as exc:
                 raise self.fail("model", str(exc)) from None
-        return (self.base / text).resolve()
+        path = (self.base / text).resolve()
+        bundled = bundled_models()
+        if not path.exists() and text in bundled:  # a bundled model's name: planar3r
+            return bundled[text]
+        return path
 
     def path(self, data: Any) -> Path3D:
         d = self.keys(data, {"type", "from", "to", "points", "timing", "tolerance"}, "path")
@@ -280,8 +323,10 @@ class _TaskReader:
         if np.linalg.norm(np.diff(points, axis=0), axis=1).min() <= 0:
             raise self.fail("path", "consecutive path points coincide")
         return Path3D(points=points,
-                      timing=self.choice(d.get("timing", "quintic"), TIMINGS, "path.timing"),
-                      tolerance=self.number(d.get("tolerance", 1e-3), "path.tolerance", True))
+                      timing=self.choice(d.get("timing", default(Path3D, "timing")), TIMINGS,
+                                         "path.timing"),
+                      tolerance=self.number(d.get("tolerance", default(Path3D, "tolerance")),
+                                            "path.tolerance", True))
 
     def loads(self, data: Any) -> tuple[ExternalLoad, ...]:
         if not isinstance(data, list):
@@ -305,7 +350,7 @@ class _TaskReader:
         if isinstance(data, str):
             return self.choice(data, COSTS, "cost"), MetabolicCost()
         d = self.keys(data, {"type", "maintenance_heat", "scale", "basal", "smoothing"}, "cost")
-        kind = self.choice(d.get("type", "energy"), COSTS, "cost.type")
+        kind = self.choice(d.get("type", default(Task, "cost")), COSTS, "cost.type")
         heat = d.get("maintenance_heat")
         if heat is not None:
             if not isinstance(heat, list):
@@ -313,9 +358,11 @@ class _TaskReader:
             heat = tuple(self.number(h, "cost.maintenance_heat") for h in heat)
         return kind, MetabolicCost(
             maintenance_heat=heat,
-            scale=self.number(d.get("scale", 1.0), "cost.scale", True),
-            basal=self.number(d.get("basal", 0.0), "cost.basal"),
-            smoothing=self.number(d.get("smoothing", 1e-2), "cost.smoothing", True))
+            scale=self.number(d.get("scale", default(MetabolicCost, "scale")), "cost.scale",
+                              True),
+            basal=self.number(d.get("basal", default(MetabolicCost, "basal")), "cost.basal"),
+            smoothing=self.number(d.get("smoothing", default(MetabolicCost, "smoothing")),
+                                  "cost.smoothing", True))
 
     def torque_limits(self, data: Any) -> tuple[Any, dict[str, TorqueCurve]]:
         if data is None or data == "none":
@@ -347,6 +394,8 @@ class _TaskReader:
                 raise self.fail(key, "required")
         if not isinstance(d["model"], str):
             raise self.fail("model", "expected a file path")
+        if d.get("description") is not None:
+            self.text(d["description"], "description")
         model = self._model_path(d["model"])
         if not model.exists():
             raise self.fail("model", f"file not found: {model}")
@@ -360,14 +409,21 @@ class _TaskReader:
             except ExtensionError as exc:
                 raise self.fail(f"fictitious[{i}]", str(exc)) from None
         spline = self.keys(d.get("spline", {}), {"degree", "control_points"}, "spline")
-        degree = self.integer(spline.get("degree", 3), "spline.degree", 1)
-        ncp = self.integer(spline.get("control_points", 13), "spline.control_points",
-                           degree + 1)
-        samples = self.integer(d.get("samples", 41), "samples", 3)
-        quad = self.choice(d.get("quadrature", "trapezoid"), QUADRATURES, "quadrature")
+        degree = self.integer(spline.get("degree", default(Task, "degree")), "spline.degree",
+                              1, MAX_DEGREE)
+        rest = self.boolean(d.get("rest_to_rest", default(Task, "rest_to_rest")),
+                            "rest_to_rest")
+        # Rest-to-rest ties P1 to P0 and P_{n-2} to P_{n-1}: fewer than 4 leave nothing.
+        ncp = self.integer(spline.get("control_points", default(Task, "control_points")),
+                           "spline.control_points", max(degree + 1, 4 if rest else 0),
+                           MAX_CONTROL_POINTS)
+        samples = self.integer(d.get("samples", default(Task, "samples")), "samples", 3,
+                               MAX_SAMPLES)
+        quad = self.choice(d.get("quadrature", default(Task, "quadrature")), QUADRATURES,
+                           "quadrature")
         if quad == "simpson" and samples % 2 == 0:
             raise self.fail("samples", f"simpson quadrature needs an odd number, got {samples}")
-        cost, metabolic = self.cost(d.get("cost", "energy"))
+        cost, metabolic = self.cost(d.get("cost", default(Task, "cost")))
         ee = d.get("end_effector")
         ee_link, point = None, (0.0, 0.0, 0.0)
         if ee is not None:
@@ -387,11 +443,14 @@ class _TaskReader:
                 raise self.fail("orientation.direction", "must be non-zero")
             direction /= np.linalg.norm(direction)
             orientation = Orientation(
-                self.choice(o.get("axis", "z"), ("x", "y", "z"), "orientation.axis"),
-                tuple(float(x) for x in direction),
-                self.number(o.get("tolerance", 0.01), "orientation.tolerance", True))
-        limits, curves = self.torque_limits(d.get("torque_limits", "model"))
-        guess = d.get("initial_guess", "auto")
+                direction=tuple(float(x) for x in direction),
+                axis=self.choice(o.get("axis", default(Orientation, "axis")), ("x", "y", "z"),
+                                 "orientation.axis"),
+                tolerance=self.number(o.get("tolerance", default(Orientation, "tolerance")),
+                                      "orientation.tolerance", True))
+        limits, curves = self.torque_limits(d.get("torque_limits",
+                                                  default(Task, "torque_limits")))
+        guess = d.get("initial_guess", default(Task, "initial_guess"))
         if guess != "auto":
             g = self.keys(guess, {"start", "end"}, "initial_guess")
             guess = {}
@@ -402,13 +461,17 @@ class _TaskReader:
         solver = self.keys(d.get("solver", {}), {"name", "max_iter", "tolerance",
                                                  "feasibility", "hessian"}, "solver")
         options = SolverOptions(
-            name=self.choice(solver.get("name", "slsqp"), SOLVERS, "solver.name"),
-            max_iter=self.integer(solver.get("max_iter", 200), "solver.max_iter", 1),
-            tolerance=self.number(solver.get("tolerance", 1e-6), "solver.tolerance", True),
-            feasibility=self.number(solver.get("feasibility", 1e-6), "solver.feasibility",
-                                    True),
-            hessian=self.choice(solver.get("hessian", "gauss_newton"), HESSIANS,
-                                "solver.hessian"))
+            name=self.choice(solver.get("name", default(SolverOptions, "name")), SOLVERS,
+                             "solver.name"),
+            max_iter=self.integer(solver.get("max_iter", default(SolverOptions, "max_iter")),
+                                  "solver.max_iter", 1, MAX_ITERATIONS),
+            tolerance=self.number(solver.get("tolerance", default(SolverOptions, "tolerance")),
+                                  "solver.tolerance", True),
+            feasibility=self.number(solver.get("feasibility",
+                                               default(SolverOptions, "feasibility")),
+                                    "solver.feasibility", True),
+            hessian=self.choice(solver.get("hessian", default(SolverOptions, "hessian")),
+                                HESSIANS, "solver.hessian"))
         cl_limits = {}
         for joint, spec in self.keys(d.get("constraint_load_limits", {}),
                                      set(d.get("constraint_load_limits", {}) or {}),
@@ -430,7 +493,7 @@ class _TaskReader:
             model=model, duration=self.number(d["duration"], "duration", True),
             samples=samples, fictitious=tuple(requests), quadrature=quad, degree=degree,
             control_points=ncp,
-            rest_to_rest=bool(d.get("rest_to_rest", True)), cost=cost, metabolic=metabolic,
+            rest_to_rest=rest, cost=cost, metabolic=metabolic,
             end_effector=ee_link, point=point, path=path, orientation=orientation,
             loads=self.loads(d.get("loads", [])), torque_limits=limits, torque_curves=curves,
             initial_guess=guess, constraint_load_limits=cl_limits,
@@ -446,7 +509,8 @@ def task_from_dict(data: Mapping[str, Any], base: Path = Path("."),
     try:
         return _TaskReader(source, base).task(data)
     except ValueError as exc:  # ExternalLoad validation
-        raise TaskError(f"{source}: {exc}") from None
+        raise TaskError(f"{source}: field 'loads': {exc}", source=source,
+                        field="loads") from None
 
 
 def load_task(path: str | Path) -> Task:
@@ -458,15 +522,73 @@ def load_task(path: str | Path) -> Task:
     path = Path(path)
     try:
         data = read_structured_file(path)
-    except TableError as exc:
-        raise TaskError(str(exc)) from None
+    except FileError as exc:
+        raise TaskError(str(exc), source=exc.source) from None
     return task_from_dict(data, path.parent, str(path))
 
 
 def task_models(task: Task) -> tuple[RobotModel, RobotModel]:
     """(model with the task's fictitious joints, model without) for a task, with the
-    task's gravity if it sets one (see :func:`fictload.robot.loading.load_models`)."""
+    task's gravity if it sets one (see :func:`fictload.robot.loading.load_models`).
+
+    Raises:
+        TaskError: The model file is invalid, or a joint named in ``fictitious``,
+            ``lock``, ``keep``, ``constraint_load_limits`` or ``constraint_load_weight``
+            is not in it (or has no fictitious rows of the needed kind); the message
+            names the task file and the field, with a did-you-mean.
+    """
     if (task.lock or task.keep) and task.model.suffix.lower() != ".urdf":
-        raise TaskError(f"{task.source}: field 'lock'/'keep': only URDF models can be reduced")
-    return load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,
-                       gravity=task.gravity)
+        raise task_error(task.source, "lock" if task.lock else "keep",
+                         "only URDF models can be reduced")
+    try:
+        models = load_models(task.model, task.fictitious, lock=task.lock, keep=task.keep,
+                             gravity=task.gravity)
+    except (TableError, ConversionError) as exc:
+        raise task_error(task.source, "model", str(exc)) from None
+    except (ExtensionError, ModelError) as exc:
+        raise _name_error(task, exc) from None
+    check_constraint_load_fields(task, models[0])
+    return models
+
+
+def _name_error(task: Task, exc: FictloadError) -> TaskError:
+    """The task field behind a failed request / lock / keep, found on the bare model."""
+    try:
+        names = load_models(task.model)[1].names
+    except FictloadError:  # pragma: no cover - the same file just loaded up to the request
+        return task_error(task.source, "fictitious", str(exc))
+    for fld, wanted in (("fictitious", [r.at for r in task.fictitious]),
+                        ("lock", task.lock), ("keep", task.keep)):
+        for i, name in enumerate(wanted):
+            if name not in names:
+                return task_error(task.source, f"{fld}[{i}]",
+                                  f"no joint '{name}' in {task.model.name}"
+                                  f"{did_you_mean(name, names)}")
+    fld = "fictitious" if isinstance(exc, ExtensionError) else ("lock" if task.lock else "keep")
+    return task_error(task.source, fld, str(exc))
+
+
+def check_constraint_load_fields(task: Task, robot: RobotModel) -> None:
+    """Constraint-load bounds and weights need fictitious rows of their kind at the joint.
+
+    Raises:
+        TaskError: Naming the task file and the field.
+    """
+    wanted = [(f"constraint_load_limits.{joint}.{kind}", joint, kind)
+              for joint, spec in task.constraint_load_limits.items() for kind in spec]
+    wanted += [(f"constraint_load_weight.{joint}", joint, "force")
+               for joint in task.constraint_load_weight]
+    for fld, joint, kind in wanted:
+        site = robot.sites.get(joint)
+        prefix = kind[0]
+        if site is None or not any(r.component.startswith(prefix) for r in site.rows):
+            where = (f"joint {joint} has fictitious joints for "
+                     f"{', '.join(r.component for r in site.rows)} only" if site is not None
+                     and site.rows else f"joint {joint} has no fictitious joints")
+            if joint not in robot.names:
+                where = f"no joint '{joint}' in the model{did_you_mean(joint, robot.names)}"
+            raise task_error(task.source, fld,
+                             f"a constraint-load {kind} needs fictitious joints with "
+                             f"{prefix}x/{prefix}y/{prefix}z components at {joint}, but {where}; "
+                             "add "
+                             f"{{at: {joint}}} under 'fictitious'")

@@ -5,25 +5,23 @@ Problem::
     minimise    0.5 x'Hx + g'x
     subject to  Ax = b,   lower <= Cx <= upper,   lb <= x <= ub.
 
-ProxSuite's dense solver costs about 0.4 µs per inequality row and iteration on a
-39-variable planning QP (measured: 98 µs per iteration with 250 rows, 23 µs with 50), and
-of the 250 rows of such a QP (torque limits and path rows at every sample, variable bounds)
-only 20–30 are active. So :class:`DenseQP` solves the QP on a *working set* of rows — the
-rows active at its previous solve and those whose bound lies within a few previous step
-lengths (capped by ``max_radius``) of ``x = 0`` — then checks every other row at the
-solution and re-solves, warm, with the violated ones added. This is exact: when no
-left-out row is violated the working set's solution is the full QP's solution (its KKT
-conditions hold with zero multipliers on the left-out rows), and an infeasible working set
-proves the full QP infeasible.
+ProxSuite's dense solver costs in proportion to the rows it sees, and of the ~250 rows of a
+planning QP (torque limits and path rows at every sample, variable bounds) only 20–30 are
+active. So :class:`DenseQP` solves the QP on a *working set* of rows — the rows active at
+its previous solve and those whose bound lies within a few previous step lengths (capped
+by ``max_radius``) of ``x = 0`` — then checks every other row at the solution and
+re-solves, warm, with the violated ones added. This is exact: when no left-out row is
+violated the working set's solution is the full QP's solution (its KKT conditions hold
+with zero multipliers on the left-out rows), and an infeasible working set proves the full
+QP infeasible.
 
 Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not through its
 ``box_constraints`` option: a warm start cannot carry box duals (``solve(x, y, z)`` takes
-``z`` of the general rows only), and the box variant was measured to come back
-PRIMAL_INFEASIBLE on about a third of feasible SQP QPs when warm-started, even at its own
-solution. With plain rows a warm start from the previous multipliers cut ProxSuite's
-iterations from ~110 to ~15 per QP on the 3-joint planning problem. A warm solve that
-stops at the cap or breaks complementarity is repeated cold; a warm infeasibility
-certificate stands (see :meth:`DenseQP.solve`).
+``z`` of the general rows only), and the box variant was seen to come back
+PRIMAL_INFEASIBLE on feasible SQP QPs when warm-started. Each solve is warm-started from
+the previous multipliers. A warm solve that stops at the cap or breaks complementarity is
+repeated cold; a warm infeasibility certificate stands (see :meth:`DenseQP.solve`).
+The measurements behind these choices are in ``benchmarks/solver-tuning.md``.
 
 Multiplier sign convention (ProxSuite's)::
 
@@ -34,24 +32,30 @@ Multiplier sign convention (ProxSuite's)::
 
 from __future__ import annotations
 
+import functools
 import sys
 import types
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..exceptions import SolverError
 
-def _import_portable_proxsuite() -> types.ModuleType:
-    """ProxSuite, with its portable build rather than the AVX2 / AVX-512 ones.
 
-    The vectorised builds were measured to be non-repeatable: the same QP solved twice in
-    fresh objects gave answers differing in the last bits (their results depend on where
-    the solver's work arrays land in memory; not threads: OMP_NUM_THREADS=1 changes
-    nothing), so SQP runs of a 234-variable human task drifted apart after a few
-    iterations. The portable build gave identical bits on every solve, at ~1.3-1.6x the
-    time per ProxSuite iteration. ``proxsuite/__init__`` picks its build through
-    ``proxsuite.instructionset``; a stand-in answering "no AVX" steers it. If ProxSuite
-    was imported before fictload, its choice stands (see :data:`PORTABLE`).
+@functools.cache
+def portable_proxsuite() -> types.ModuleType:
+    """ProxSuite's ``proxqp`` module, from its portable build rather than the AVX2/AVX-512 ones.
+
+    Called by :class:`DenseQP` before its first QP (importing this module has no side
+    effect). The vectorised builds are not repeatable: the same QP solved twice in fresh
+    objects gave answers differing in the last bits (their results depend on where the
+    solver's work arrays land in memory; not on threads), so SQP runs of a 234-variable
+    human task drifted apart after a few iterations. The portable build gives identical
+    bits on every solve, at a somewhat higher time per ProxSuite iteration
+    (``benchmarks/solver-tuning.md``). ``proxsuite/__init__`` picks its build through
+    ``proxsuite.instructionset``; for the duration of the import a stand-in answering
+    "no AVX" steers it. If ProxSuite was imported before (by the user), its choice
+    stands: :func:`is_portable` tells which build is in use.
     """
     if "proxsuite" not in sys.modules:
         shim = types.ModuleType("proxsuite.instructionset")
@@ -61,15 +65,16 @@ def _import_portable_proxsuite() -> types.ModuleType:
             import proxsuite  # noqa: F401  (registers itself in sys.modules)
         finally:
             del sys.modules["proxsuite.instructionset"]
-    return sys.modules["proxsuite"]
+    # ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
+    return sys.modules["proxsuite"].proxqp
 
 
-_proxsuite = _import_portable_proxsuite()
-# ``import proxsuite.proxqp`` fails (it is an extension attribute, not a module).
-_proxqp = _proxsuite.proxqp
-#: Whether the repeatable (portable) ProxSuite build is in use.
-PORTABLE = getattr(getattr(_proxsuite, "_submodule", None), "__name__", "").endswith(
-    "proxsuite_pywrap")
+def is_portable() -> bool:
+    """Whether the repeatable (portable) ProxSuite build is the one in use."""
+    portable_proxsuite()
+    submodule = getattr(sys.modules["proxsuite"], "_submodule", None)
+    return getattr(submodule, "__name__", "").endswith("proxsuite_pywrap")
+
 
 # ProxSuite must never see infinities; this stands in for them.
 BIG = 1e20
@@ -116,9 +121,8 @@ class DenseQP:
         screening: Use the working set; False solves every row every time.
         max_radius: Cap on the working set's radius [units of x] (rows whose bound lies
             within ``min(3 |x_prev|, max_radius)`` of x = 0 start in it). Any value gives
-            the same solutions; small ones trade ProxSuite rows for re-solves (on the 3R
-            planning task 0.1 cut the QP time by a quarter, mostly on the first solves,
-            which otherwise see every row).
+            the same solutions; small ones trade ProxSuite rows for re-solves, mostly on
+            the first solves, which otherwise see every row.
     """
 
     #: Outer-iteration cap of a cold re-solve after a failed warm solve.
@@ -135,13 +139,14 @@ class DenseQP:
         self.screening = screening
         self.max_radius = max_radius
         self._identity = np.eye(n)
+        self._proxqp = portable_proxsuite()
         # Memory of the last successful solve: multipliers of every row and its step length.
         self._y: np.ndarray | None = None
         self._z = np.zeros(n_in + n)
         self._step = np.inf
 
     def _new_qp(self, rows: int):
-        qp = _proxqp.dense.QP(self.n, self.n_eq, rows)
+        qp = self._proxqp.dense.QP(self.n, self.n_eq, rows)
         settings = qp.settings
         settings.eps_abs = self.tol
         settings.eps_rel = 0.0
@@ -175,7 +180,7 @@ class DenseQP:
         ProxSuite's stopping test covers the primal and dual residuals only; after a warm
         start it was seen to stop at ``x`` 2e-4 inside a bound whose multiplier was 2.
         """
-        if results.info.status != _proxqp.PROXQP_SOLVED:
+        if results.info.status != self._proxqp.PROXQP_SOLVED:
             return False
         z = np.asarray(results.z)
         values = G @ np.asarray(results.x)
@@ -199,6 +204,9 @@ class DenseQP:
         Returns:
             The solution; ``solved`` is False when ProxSuite fails or certifies
             infeasibility.
+
+        Raises:
+            SolverError: ProxSuite claims success with a non-finite solution.
         """
         G = np.vstack([C, self._identity])
         lo = np.clip(np.concatenate([lower, lb]), -BIG, BIG)
@@ -214,10 +222,10 @@ class DenseQP:
             qp.init(H, g, A, b, rows, low, high)
             warm = self._y is not None
             if warm:
-                qp.settings.initial_guess = _proxqp.InitialGuess.WARM_START
+                qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START
                 qp.solve(x, y, z[work])
                 iterations += int(qp.results.info.iter)
-            certified = warm and qp.results.info.status == _proxqp.PROXQP_PRIMAL_INFEASIBLE
+            certified = warm and qp.results.info.status == self._proxqp.PROXQP_PRIMAL_INFEASIBLE
             # A warm infeasibility certificate stands (the SQP double-checks infeasible
             # linearisations itself): a cold re-run after one once took 38000 iterations
             # (150 s, 260 variables) to end at the cap. A warm run that stopped at the cap
@@ -225,18 +233,23 @@ class DenseQP:
             # iterations.
             if not certified and (
                     not warm or not self._complementary(qp.results, rows, low, high)):
-                if warm and qp.results.info.status != _proxqp.PROXQP_SOLVED:
+                if warm and qp.results.info.status != self._proxqp.PROXQP_SOLVED:
                     qp.settings.max_iter = min(self.max_iter, self.RETRY_OUTER)
-                qp.settings.initial_guess = _proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS
+                guess = self._proxqp.InitialGuess
+                qp.settings.initial_guess = guess.EQUALITY_CONSTRAINED_INITIAL_GUESS
                 qp.solve()
                 iterations += int(qp.results.info.iter)
             results = qp.results
-            solved = results.info.status == _proxqp.PROXQP_SOLVED
+            solved = results.info.status == self._proxqp.PROXQP_SOLVED
             x, y = np.array(results.x), np.array(results.y)
             z = np.zeros(self.n_in + self.n)
             z[work] = results.z
             if not solved:
                 break
+            if not (np.all(np.isfinite(x)) and np.all(np.isfinite(results.z))):
+                raise SolverError(f"ProxSuite reported {results.info.status} with a "
+                                  f"non-finite solution ({self.n} variables, {len(work)} "
+                                  "rows): a breakdown of the QP solver, not of the problem")
             values = G @ x
             violated = np.flatnonzero(np.maximum(lo - values, values - up) > 10.0 * self.tol)
             violated = np.setdiff1d(violated, work, assume_unique=True)

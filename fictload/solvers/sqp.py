@@ -57,6 +57,7 @@ from .problem import (
 )
 from .qp import BIG as _BIG
 from .qp import DenseQP, QPSolution
+from .threads import single_threaded
 
 # --------------------------------------------------------------------------------------
 # QP subproblems
@@ -217,7 +218,7 @@ class _SQPSolver:
         """Search direction at the current iterate, or None if no QP could be solved."""
         ev, opts = state.ev, self.options
         qp_iterations = 0
-        if ev.max_violation <= opts.feas_tol:
+        if ev.max_violation <= opts.feasibility:
             state.elastic = False
         multipliers_exploded = False
         if not state.elastic:
@@ -246,13 +247,13 @@ class _SQPSolver:
         else:
             # No certificate either way: steer on the elastic QP alone.
             feasibility_length, achievable = np.inf, 0.0
-        if (feasibility.solved and ev.max_violation > opts.feas_tol
+        if (feasibility.solved and ev.max_violation > opts.feasibility
                 and feasibility_length <= opts.infeasibility_tol):
             # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0.
             return self._qp_step(ev, feasibility, True, state.penalty, qp_iterations,
                                  infeasible=True)
 
-        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feas_tol:
+        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feasibility:
             # The linearisation is consistent after all (ProxSuite's infeasibility verdict
             # can be wrong, or we got here by staying elastic): re-solve the regular QP
             # without infeasibility detection.
@@ -301,7 +302,7 @@ class _SQPSolver:
         penalty = min(max(penalty, 1.1 * dual), self.options.max_penalty)
         # The model-based rule only while clearly infeasible: at v ~ 1e-9 it divides by
         # round-off and was seen to push mu to 1e5, which stalls the line search.
-        if (ev.max_violation > self.options.feas_tol
+        if (ev.max_violation > self.options.feasibility
                 and decrease > 1e-14 * max(1.0, ev.violation) and model > 0.0):
             required = model / (0.9 * decrease)
             if required > penalty:
@@ -432,12 +433,10 @@ class _SQPSolver:
         floored *relative to Gauss-Newton's*: the generalised eigenvalues of
         ``(Z'HZ, Z'GZ)`` are raised to at least ``options.newton_floor``. The reduced
         Hessian is what decides convergence: with Gauss-Newton alone it converged linearly
-        (ratio ~0.8 per iteration on a planning problem, whose torques are large residuals).
-        An absolute eigenvalue floor let directions of small or negative exact curvature
-        produce steps of several radians that the line search cut to 1 % (so it was used
-        only once the active set had settled: 28 iterations on the 3R task, 185 when used
-        after every uncut step); floored at 0.1 of Gauss-Newton's curvature the steps stay
-        sensible from the start (13).
+        on planning problems, whose torques are large residuals. An absolute eigenvalue
+        floor let directions of small or negative exact curvature produce steps of several
+        radians that the line search cut to 1 %; floored relative to Gauss-Newton's
+        curvature the steps stay sensible from the start (``benchmarks/solver-tuning.md``).
         Unlike the usual ``H + rho J_a'J_a`` convexification, this needs no large ``rho``
         (seen at 1e5-1e6, which made the QPs ill-conditioned and ProxSuite fail). The cross
         terms ``Z'HY`` are dropped, as in reduced-Hessian SQP.
@@ -495,14 +494,14 @@ class _SQPSolver:
             p_norm = float(np.max(np.abs(step.p)))
 
             status, message = None, ""
-            if ev.max_violation <= opts.feas_tol and kkt <= opts.kkt_tol:
+            if ev.max_violation <= opts.feasibility and kkt <= opts.tolerance:
                 status, message = "optimal", "KKT conditions satisfied"
             elif step.infeasible:
                 status, message = "infeasible", (
                     "constraints cannot be satisfied: x is a stationary point of the "
                     "constraint violation")
             elif p_norm <= opts.step_tol * (1.0 + float(np.max(np.abs(ev.x)))):
-                if ev.max_violation <= opts.feas_tol:
+                if ev.max_violation <= opts.feasibility:
                     status, message = "optimal", "step below tolerance at a feasible point"
                 else:
                     status, message = "error", "step below tolerance at an infeasible point"
@@ -554,6 +553,7 @@ class _SQPSolver:
                          message=message, n_evaluations=state.n_evaluations)
 
 
+@single_threaded
 def solve_sqp(problem: NLPProblem, x0: np.ndarray,
               options: SQPOptions | None = None) -> SQPResult:
     """Solves ``problem`` with the SQP method described in the module docstring.
