@@ -1,6 +1,7 @@
 # The paper's 3R pull with 10000 N along -X as stated (limits 8500 / 4300 / 1500 N m).
-# Statically infeasible: near the end of the path joint 1 needs about 1 % more than its limit
-# in every posture; fictload reports it instead of a violating "optimal" motion.
+# Infeasible: near the end of the path joint 1 needs about 1 % more than its limit; the
+# planner's phase-1 on the dynamic problem finds no motion below 0.98 % over (the static
+# screen: 0.97 % holding still), and fictload reports that instead of a violating "optimal".
 model: ../models/planar3r.yaml
 duration: 2.0
 samples: 41
