@@ -151,13 +151,15 @@ def _inf(values: np.ndarray) -> np.ndarray:
     return np.where(values >= BIG, np.inf, np.where(values <= -BIG, -np.inf, values))
 
 
-def phase1_problem(transcription: Transcription, x0: np.ndarray
+def phase1_problem(transcription: Transcription, x0: np.ndarray,
+                   watch: Callable[[float], None] | None = None
                    ) -> tuple[NLPProblem, np.ndarray, np.ndarray]:
     """The phase-1 NLP over ``w = [x, t]``, its start and the original row of each of its
     inequality rows.
 
     Each finite side of a row becomes its own one-sided row (``c - t <= u``, ``c + t >= l``);
     the returned index array maps them back to :meth:`Transcription.inequalities` rows.
+    ``watch`` is called with ``t`` at every objective evaluation.
     """
     tr = transcription
     n = tr.n
@@ -175,6 +177,8 @@ def phase1_problem(transcription: Transcription, x0: np.ndarray
                 np.hstack([jac[rows], sign]))
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
+        if watch is not None:
+            watch(float(w[n]))
         grad = np.zeros(n + 1)
         grad[n] = 1.0
         return float(w[n]), grad
@@ -207,10 +211,19 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
         The :class:`Phase1Result`.
     """
     started = time.perf_counter()
-    problem, w0, rows = phase1_problem(transcription, x0)
+    shown = [started, 0]
+
+    def watch(value: float) -> None:
+        # SLSQP has no per-iteration callback: a line at most every second of evaluations.
+        shown[1] += 1
+        if progress and time.perf_counter() - shown[0] > 1.0:
+            shown[0] = time.perf_counter()
+            progress(f"phase-1: {shown[1]} evaluations, largest scaled violation {value:.4g}")
+
+    problem, w0, rows = phase1_problem(transcription, x0, watch)
     if progress:
         progress(f"phase-1: minimising the largest constraint violation of the dynamic "
-                 f"problem from {100 * w0[-1]:.3g} % ({problem.n_in} rows)")
+                 f"problem from {w0[-1]:.3g} (scaled; {problem.n_in} rows)")
     options = SQPOptions(max_iter=max_iter, tolerance=kkt_tol, feasibility=0.1 * tolerance)
     solved = solve_slsqp(problem, w0, options)
     result = _result(transcription, solved, rows, tolerance, time.perf_counter() - started)
