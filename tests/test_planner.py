@@ -20,8 +20,9 @@ def small(name: str, **changes):
 def scaled_problem(task):
     """The task's NLP and initial guess as :func:`fictload.planning.planner.plan` hands them to the
     solvers (cost scaled to 1 at the initial guess)."""
+    from fictload.planning.guess import initial_guess
     from fictload.planning.nlp import to_nlp
-    from fictload.planning.planner import effort_limits, initial_guess
+    from fictload.planning.planner import effort_limits
     from fictload.planning.task import task_models
     from fictload.planning.transcription import Transcription
 

@@ -74,9 +74,10 @@ def test_gradients_match_finite_differences(variant):
 
 
 @pytest.mark.parametrize("variant", ["energy", "curves_fictitious", "waypoints_cubic",
-                                     "free_orientation_simpson"])
+                                     "free_orientation_simpson", "metabolic"])
 def test_lagrangian_hessian_matches_finite_differences(variant):
-    """2 J_r'J_r + second_order(x, z) is the Hessian of f + z'c (orientation rows left out)."""
+    """L'L + second_order(x, z) is the Hessian of f + z'c (orientation rows left out), with
+    L = cost_factor(x) (sqrt(2) J_r for a sum of squares)."""
     tr = transcription(variant)
     rng = np.random.default_rng(1)
     x = rng.normal(size=tr.n) * 0.3
@@ -89,11 +90,13 @@ def test_lagrangian_hessian_matches_finite_differences(variant):
 
     fd = central_difference(lagrangian_gradient, x, h=1e-5)
     fd = 0.5 * (fd + fd.T)
-    _, jr = tr.residuals(x)
-    exact = 2.0 * jr.T @ jr + tr.second_order(x, z)
+    factor = tr.cost_factor(x)
+    if tr.least_squares:
+        assert np.allclose(factor, np.sqrt(2.0) * tr.residuals(x)[1])
+    exact = factor.T @ factor + tr.second_order(x, z)
     assert np.abs(exact - fd).max() <= 1e-6 * np.abs(fd).max()  # measured 1.2e-7
     # Without the torque part (Gauss–Newton + path curvature) it is far off.
-    approx = 2.0 * jr.T @ jr + tr.constraint_curvature(x, z)
+    approx = factor.T @ factor + tr.constraint_curvature(x, z)
     assert np.abs(approx - fd).max() > 1e-3 * np.abs(fd).max()
 
 

@@ -22,6 +22,11 @@ def smooth_abs(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
     return root - s, x / root
 
 
+def smooth_abs_curvature(x: np.ndarray, s: float) -> np.ndarray:
+    """Second derivative of :func:`smooth_abs`: ``s^2 / (x^2 + s^2)^1.5`` (1/s at 0)."""
+    return s * s / (x * x + s * s) ** 1.5
+
+
 def maintenance_heat(task: Task, effort: np.ndarray) -> np.ndarray:
     """h_i of eq. 12 per real joint: given in the task, or ``scale / effort_i``.
 
@@ -73,3 +78,20 @@ def cost_rate(task: Task, heat: np.ndarray, tau: np.ndarray, v: np.ndarray) -> n
         spec = task.metabolic
         return metabolic_rate(tau, v, heat, spec.smoothing)[0].sum(axis=1) + spec.basal
     return (tau**2).sum(axis=1)
+
+
+def metabolic_curvature(tau: np.ndarray, v: np.ndarray, heat: np.ndarray, smoothing: float
+                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Second-order terms of :func:`metabolic_rate`, each (N, n_real).
+
+    With ``p = tau v`` the rate per joint is ``phi(p) + h phi(tau)`` (``phi``:
+    :func:`smooth_abs`), so its Hessian over any variables is
+    ``phi''(p) dp dp' + phi'(p) (v d2tau + dtau dv' + dv dtau') + h phi''(tau) dtau dtau'
+    + h phi'(tau) d2tau``.
+
+    Returns:
+        ``phi''(p)``, ``phi'(p)`` and ``h phi''(tau)``.
+    """
+    power = tau * v
+    return (smooth_abs_curvature(power, smoothing), smooth_abs(power, smoothing)[1],
+            heat * smooth_abs_curvature(tau, smoothing))

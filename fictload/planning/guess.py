@@ -1,19 +1,284 @@
-"""The starting point of a plan: ``initial_guess`` of the task (:func:`initial_guess`).
+"""The starting point of a plan: the task's ``initial_guess`` (:func:`starting_point`).
 
-``auto`` follows the path with load-aware inverse kinematics and fits the B-spline to it
-(:func:`fit_control_points`); ``{start, end}`` blends two postures with a quintic
-rest-to-rest profile.
+``{start, end}`` blends two postures with a quintic rest-to-rest profile. ``auto`` is a
+deterministic multi-start: several seeds, each a posture at every path sample fitted by
+the B-spline (:func:`fit_control_points`), of which some do not depend on the torque
+limits, because one seed alone lands in whichever local optimum its basin holds (the 3R
+1 N task has several):
+
+``relative``
+    Load-aware IK: the smallest static torques *relative to their limits* (the single
+    seed of earlier versions).
+``torque``
+    The smallest plain static torques ``sum tau_i^2`` (what the energy cost weighs).
+``bend+`` / ``bend-``
+    Kinematic IK branches: the posture nearest a reference with every joint after the
+    first bent by +/-0.5 rad (elbow-down and elbow-up on a planar arm).
+``unloaded``
+    Homotopy: the ``torque`` seed after a short solve of the task without external loads.
+``given:<name>``
+    Control points handed to :func:`~fictload.planning.planner.plan` (e.g. the plan of
+    a tighter task).
+
+Each seed gets a short solve (a twentieth of the iteration cap, at least 5); the best of them
+(feasible first, then cheapest) is where the full solve starts. Postures are followed
+along the path by continuation (each sample starts from the previous one).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.optimize import minimize
 
 from ..exceptions import TaskError
 from ..mechanics.statics import StaticAnalysis
 from ..robot.model import RobotModel
-from .task import Task
+from .nlp import solve_transcription
+from .task import SolverOptions, Task
 from .transcription import Transcription
+
+BEND = 0.5  # [rad] reference bend of the kinematic branches
+FEASIBLE = 1e-3  # largest scaled violation for a short solve to rank as feasible
+
+
+@dataclass(frozen=True)
+class SeedOutcome:
+    """One seed of the multi-start and where its short solve ended.
+
+    Attributes:
+        name: The seed (module docstring).
+        cost: Cost after the short solve (unscaled, as :attr:`PlanResult.cost`).
+        violation: Largest scaled constraint violation there.
+        iterations: Iterations of the short solve.
+        status: The short solve's status.
+        time: Seed construction + short solve wall time [s].
+    """
+
+    name: str
+    cost: float
+    violation: float
+    iterations: int
+    status: str
+    time: float
+
+    def as_dict(self) -> dict[str, object]:
+        """For ``summary.json``."""
+        return dataclasses.asdict(self)
+
+
+@dataclass(frozen=True)
+class Start:
+    """The starting point of the full solve.
+
+    Attributes:
+        x: Free vector, shape (n,).
+        seed: Name of the winning seed.
+        seeds: Every seed's outcome, in the order tried.
+        iterations: Iterations the winner's short solve took to reach x.
+    """
+
+    x: np.ndarray
+    seed: str
+    seeds: tuple[SeedOutcome, ...] = ()
+    iterations: int = 0
+
+
+def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
+                   transcription: Transcription, solver: str,
+                   given: Mapping[str, np.ndarray] | None = None,
+                   progress: Callable[[str], None] | None = None) -> Start:
+    """Where the full solve starts: the given postures, or the best seed of ``auto``.
+
+    Args:
+        task, robot, effort: As for the transcription.
+        transcription: The task's transcription (its ``cost_scale`` is left at 1).
+        solver: Back end of the short solves (``sqp`` or ``slsqp``).
+        given: Extra seeds: full control points (nc, nv) by name.
+        progress: Called with one line per seed.
+    """
+    if isinstance(task.initial_guess, dict) and not given:
+        return Start(initial_guess(task, robot, effort, transcription), "given")
+    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
+    builders: list[tuple[str, Callable[[], np.ndarray]]] = []
+    if isinstance(task.initial_guess, dict):
+        builders.append(("start_end", lambda: initial_guess(task, robot, effort,
+                                                            transcription)))
+    else:
+        builders += [(name, lambda name=name: seed_guess(name, task, robot, effort,
+                                                         transcription, solver, built))
+                     for name in SEEDS]
+    lower, upper = transcription.bounds()
+    for name, P in (given or {}).items():
+        x = np.clip(transcription.vector(np.asarray(P, dtype=float)), lower, upper)
+        builders.append((f"given:{name}", lambda x=x: x))
+    outcomes, ends = [], []
+    built: dict[str, np.ndarray] = {}
+    for k, (name, build) in enumerate(builders):
+        started = time.perf_counter()
+        try:
+            x0 = built[name] = build()
+        except TaskError:
+            if name == "relative":
+                raise  # the one seed earlier versions had: its error names the point
+            continue
+        if any(np.allclose(x0, other, rtol=0, atol=1e-9) for other in ends):
+            continue  # the same start as an earlier seed
+        result = _short_solve(transcription, x0, solver, short)
+        outcome = SeedOutcome(name=name, cost=result[1], violation=result[2],
+                              iterations=result[3], status=result[4],
+                              time=time.perf_counter() - started)
+        outcomes.append(outcome)
+        ends.append(result[0])
+        if progress:
+            progress(f"seed {k + 1}/{len(builders)} {name}: cost {outcome.cost:.6g}, "
+                     f"violation {outcome.violation:.1e} after {outcome.iterations} "
+                     f"{solver} iterations ({outcome.time:.1f} s)")
+    best = min(range(len(outcomes)), key=lambda i: _rank(outcomes[i]))
+    if progress:
+        progress(f"multi-start: continuing from seed {outcomes[best].name}")
+    return Start(ends[best], outcomes[best].name, tuple(outcomes), outcomes[best].iterations)
+
+
+def short_iterations(task: Task) -> int:
+    """Iterations of a seed's short solve: a twentieth of the task's cap, at least 5."""
+    return max(5, task.solver.max_iter // 20)
+
+
+def _rank(outcome: SeedOutcome) -> tuple[bool, float]:
+    feasible = outcome.violation <= FEASIBLE and np.isfinite(outcome.cost)
+    return (not feasible, outcome.cost if feasible else outcome.violation)
+
+
+def _short_solve(transcription: Transcription, x0: np.ndarray, solver: str,
+                 options: SolverOptions) -> tuple[np.ndarray, float, float, int, str]:
+    """A few iterations from x0: (end point, unscaled cost, violation, iterations, status)."""
+    transcription.cost_scale = 1.0
+    transcription.cost_scale = 1.0 / max(transcription.objective(x0)[0], 1e-12)
+    try:
+        solution, _ = solve_transcription(transcription, x0, solver, options, None)
+    finally:
+        transcription.cost_scale = 1.0
+    x = solution.x
+    return (x, float(transcription.objective(x)[0]), transcription.max_violation(x),
+            solution.iterations, solution.status)
+
+
+SEEDS = ("relative", "torque", "bend+", "bend-", "unloaded")
+
+
+def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
+               transcription: Transcription, solver: str = "sqp",
+               built: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+    """The free vector x of one ``auto`` seed (module docstring).
+
+    Args:
+        name: The seed.
+        task, robot, effort, transcription: The task's.
+        solver: Back end of the ``unloaded`` seed's short solve.
+        built: Seeds already built (``unloaded`` starts from ``torque``'s).
+
+    Raises:
+        TaskError: A path point no posture of this seed's kind reaches.
+    """
+    if task.path is None or task.end_effector is None:
+        raise TaskError(f"{task.source}: initial_guess: auto needs a path; give "
+                        "{start: [...], end: [...]}")
+    if name == "relative":
+        return initial_guess(task, robot, effort, transcription)
+    if name == "unloaded":
+        start = (built or {}).get("torque")
+        if start is None:
+            start = seed_guess("torque", task, robot, effort, transcription)
+        return _unloaded(task, robot, effort, start, solver)
+    statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
+                             effort)
+    if name == "torque":
+        tau0 = np.abs(statics.static_torque(statics.seeds(1)[0])[0])
+        scale = max(float(tau0.max()), 1.0)
+
+        def cost(q):
+            tau, dtau = statics.static_torque(q)
+            return float(tau @ tau) / scale**2, 2.0 * (tau / scale**2) @ dtau
+        starts = statics.seeds(8)
+    else:
+        sign = 1.0 if name == "bend+" else -1.0
+        reference = np.full(len(statics.real), sign * BEND)
+        reference[0] = 0.0
+        reference = np.clip(reference, statics.lower, statics.upper)
+
+        def cost(q):
+            diff = q - reference
+            return float(diff @ diff), 2.0 * diff
+        starts = [reference]
+    q = _follow_path(statics, transcription, cost, starts, task)
+    return _fitted(transcription, robot, q)
+
+
+def _follow_path(statics: StaticAnalysis, transcription: Transcription, cost,
+                 starts: list[np.ndarray], task: Task, smoothness: float = 1e-3
+                 ) -> np.ndarray:
+    """Postures (N, n_real) minimising ``cost`` on every path point, by continuation."""
+    points = transcription.path_points
+    out = np.empty((len(points), len(statics.real)))
+    previous = None
+    for k, target in enumerate(points):
+        found = _posture(statics, target, cost, starts if previous is None else [previous],
+                         previous, smoothness)
+        if found is None:
+            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
+                            f"t = {transcription.times[k]:.3g} s is out of reach of "
+                            f"'{task.end_effector}'")
+        out[k] = previous = found
+    return out
+
+
+def _posture(statics: StaticAnalysis, target: np.ndarray, cost, starts, previous,
+             smoothness: float) -> np.ndarray | None:
+    """The posture on ``target`` minimising ``cost + smoothness |q - previous|^2``."""
+    axes = statics.axes
+
+    def objective(q):
+        value, grad = cost(q)
+        if previous is not None:
+            diff = q - previous
+            value, grad = value + smoothness * float(diff @ diff), grad + 2 * smoothness * diff
+        return value, grad
+
+    constraint = {"type": "eq", "fun": lambda q: (statics.position(q)[0] - target)[axes],
+                  "jac": lambda q: statics.position(q)[1][axes]}
+    best, best_value = None, np.inf
+    for start in starts:
+        res = minimize(objective, np.clip(start, statics.lower, statics.upper), jac=True,
+                       method="SLSQP", constraints=[constraint],
+                       bounds=list(zip(statics.lower, statics.upper, strict=True)),
+                       options={"maxiter": 200, "ftol": 1e-12})
+        q = res.x
+        if np.linalg.norm(statics.position(q)[0] - target) >= 1e-6:
+            q = statics.project(target, q)  # SLSQP can stop a little off the point
+        if np.linalg.norm(statics.position(q)[0] - target) < 1e-6 and objective(q)[0] < best_value:
+            best, best_value = q, objective(q)[0]
+    return best
+
+
+def _fitted(transcription: Transcription, robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Free vector of the B-spline fitted to real-joint postures q (N, n_real)."""
+    full = np.zeros((len(q), robot.nv))
+    full[:, robot.real_indices] = q
+    lower, upper = transcription.bounds()
+    return np.clip(transcription.vector(fit_control_points(transcription, full)), lower, upper)
+
+
+def _unloaded(task: Task, robot: RobotModel, effort: np.ndarray, x0: np.ndarray,
+              solver: str) -> np.ndarray:
+    """x0 after a short solve of the task without external loads (a homotopy start)."""
+    unloaded = Transcription(task.with_changes(loads=()), robot, effort)
+    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
+    return _short_solve(unloaded, x0, solver, short)[0]
 
 
 def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,

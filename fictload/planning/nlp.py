@@ -23,7 +23,13 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     """The transcription as an :class:`~fictload.solvers.problem.NLPProblem`.
 
     The energy cost is a sum of squares (sum r^2 = 0.5 |sqrt(2) r|^2), handed over as a
-    residual so the solver can use Gauss–Newton; the metabolic cost as an objective.
+    residual so the solver can use Gauss–Newton. The metabolic cost is handed over as an
+    objective, with a residual of zeros whose Jacobian is :meth:`Transcription.cost_factor`:
+    it adds nothing to the cost or its gradient, but the SQP's Gauss–Newton matrix
+    ``J_r'J_r`` is then the convex part of the cost's exact Hessian (the smoothed |.|
+    terms' curvature, ~1/smoothing where they bend), and ``second_order`` the rest. (With
+    damped BFGS instead, neither solver converged on the human task within 1000
+    iterations.)
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
@@ -37,18 +43,21 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         r, jr = tr.residuals(x)
         return np.sqrt(2.0) * r, np.sqrt(2.0) * jr
 
+    def convex_part(x):
+        factor = tr.cost_factor(x)
+        return np.zeros(len(factor)), factor
+
     def inf(v):
         return np.where(v >= BIG, np.inf, np.where(v <= -BIG, -np.inf, v))
 
     return NLPProblem(
         n=tr.n,
         objective=None if tr.least_squares else tr.objective,
-        residual=residual if tr.least_squares else None,
+        residual=residual if tr.least_squares else convex_part,
         constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
         lb=inf(lb), ub=inf(ub),
-        curvature=(lambda x, y, z: tr.constraint_curvature(x, z)) if tr.least_squares
-        else None,
-        second_order=(lambda x, y, z: tr.second_order(x, z)) if tr.least_squares else None)
+        curvature=lambda x, y, z: tr.constraint_curvature(x, z),
+        second_order=lambda x, y, z: tr.second_order(x, z))
 
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
@@ -73,9 +82,9 @@ def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                 progress(f"{name}: " + IterationInfo.header())
             progress(f"{name}: " + info.format())
 
-    hessian = options.hessian if transcription.least_squares else "bfgs"
     settings = SQPOptions(max_iter=options.max_iter, kkt_tol=options.tolerance,
-                          feas_tol=options.feasibility, hessian=hessian, callback=callback)
+                          feas_tol=options.feasibility, hessian=options.hessian,
+                          callback=callback)
     solve = solve_slsqp if name == "slsqp" else solve_sqp
     result = solve(problem, np.asarray(x0, dtype=float), settings)
     return dataclasses.replace(result, message=f"{name}: {result.message}"), history

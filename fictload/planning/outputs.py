@@ -57,6 +57,8 @@ def summary(result: PlanResult) -> dict:
         "fictitious": [{"joint": r.name, "measures": r.joint, "component": r.component,
                         "frame": r.frame} for r in result.robot.fictitious],
         "violations": result.violations,
+        "seed": result.seed,
+        "seeds": [s.as_dict() for s in result.seeds],
         "spline": {"degree": result.task.degree,
                    "control_points": result.task.control_points,
                    "duration": result.task.duration,

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +25,7 @@ from ..mechanics.statics import Margin, StaticAnalysis
 from ..robot.model import RobotModel
 from ..solvers.problem import SQPResult
 from .bspline import BSplineBasis
-from .guess import initial_guess
+from .guess import SeedOutcome, starting_point
 from .task import Task, load_task, task_models
 from .transcription import Transcription
 
@@ -88,6 +88,9 @@ class PlanResult:
         history: Per-iteration records of the solver.
         solution: What the solver returned (point, multipliers, KKT residual, violation),
             ``None`` when no solve ran.
+        seed: The initial guess the solve started from (the multi-start's winner,
+            :mod:`fictload.planning.guess`).
+        seeds: Every seed's short-solve outcome (empty for a given guess).
     """
 
     status: str
@@ -104,6 +107,8 @@ class PlanResult:
     diagnosis: Diagnosis | None = None
     history: list[dict[str, float]] = field(default_factory=list)
     solution: SQPResult | None = None
+    seed: str = ""
+    seeds: tuple[SeedOutcome, ...] = ()
 
     @property
     def basis(self) -> BSplineBasis:
@@ -220,7 +225,8 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
 
 
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
-         check_first: bool = True, solver: str | None = None) -> PlanResult:
+         check_first: bool = True, solver: str | None = None,
+         seeds: Mapping[str, np.ndarray] | None = None) -> PlanResult:
     """Plan the optimal motion of a task.
 
     Args:
@@ -229,6 +235,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         check_first: Run the static feasibility check before optimising; an infeasible
             task is then reported without optimising.
         solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
+        seeds: Extra initial guesses for the multi-start, full control points (nc, nv)
+            by name (e.g. the plan of a tighter task).
 
     Returns:
         The :class:`PlanResult`.
@@ -254,7 +262,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                               robot=robot, cost=float("nan"), iterations=0, wall_time=0.0,
                               setup_time=time.perf_counter() - started, solver=name,
                               control_points=P, diagnosis=diagnosis)
-    x0 = initial_guess(task, robot, effort, transcription)
+    start = starting_point(task, robot, effort, transcription, name, seeds, progress)
+    x0 = start.x
     setup = time.perf_counter() - started
     # The solvers see the cost scaled to 1 at the initial guess, so that their tolerances
     # are relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
@@ -275,10 +284,11 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     if status == "infeasible" and diagnosis is not None:
         message = f"{message}; {diagnosis.message()}"
     return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
-                      iterations=solution.iterations, wall_time=solution.wall_time,
+                      iterations=start.iterations + solution.iterations,
+                      wall_time=solution.wall_time,
                       setup_time=setup, solver=name, control_points=P,
                       violations=violations, diagnosis=diagnosis, history=history,
-                      solution=solution)
+                      solution=solution, seed=start.seed, seeds=start.seeds)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray

@@ -42,7 +42,7 @@ from .constraint_kinds import (
     TorqueLimits,
     TorqueSpeedCurves,
 )
-from .costs import maintenance_heat, metabolic_rate
+from .costs import maintenance_heat, metabolic_curvature, metabolic_rate
 from .evaluation import Evaluation
 from .kinematics import ancestry, cross
 from .task import Task
@@ -84,6 +84,11 @@ class Transcription:
                                      *(r for rows in self.load_rows.values() for r in rows)}),
                              dtype=int)
         self._cache: Evaluation | None = None
+        # d q'_j(t_k) / dx of every real joint j, (N, n_real, n): B1 on the joint's column.
+        velocity = np.zeros((len(self.times), len(self.real), self.nc, len(self.free)))
+        for j, index in enumerate(self.real):
+            velocity[:, j, :, int(np.flatnonzero(self.free == index)[0])] = self.B1
+        self._real_velocity_jacobian = velocity.reshape(len(self.times), len(self.real), -1)
         self.cost_scale = 1.0
         if task.path is not None:
             self.path_points = task.path.at(self.times / task.duration)
@@ -229,6 +234,27 @@ class Transcription:
             return np.zeros(0), np.zeros((0, self.n))
         return np.concatenate(r), np.concatenate(jr)
 
+    def cost_factor(self, x: np.ndarray) -> np.ndarray:
+        """L (m, n) with ``L'L`` the convex part of the cost's Hessian (its Gauss–Newton
+        matrix): for a sum of squares ``sqrt(2) dr/dx``; for the metabolic cost also the
+        rows ``sqrt(w phi''(p)) dp`` and ``sqrt(w h phi''(tau)) dtau`` of every real joint
+        and sample (:func:`~fictload.planning.costs.metabolic_curvature`). The rest of the
+        Hessian is in :meth:`second_order`.
+        """
+        factor = [np.sqrt(2.0) * self.residuals(x)[1]]
+        if self.task.cost == "metabolic":
+            e = self.evaluate(x)
+            real = self.real
+            tau, vel = e.tau[:, real], e.v[:, real]
+            bend_p, _, bend_tau = metabolic_curvature(tau, vel, self.maintenance_heat(),
+                                                      self.task.metabolic.smoothing)
+            w = self.weights[:, None] * self.cost_scale
+            dtau = e.dtau[:, e.positions(real)]  # (N, n_real, n)
+            dpower = vel[:, :, None] * dtau + tau[:, :, None] * self._real_velocity_jacobian
+            factor += [(np.sqrt(w * bend_p)[:, :, None] * dpower).reshape(-1, self.n),
+                       (np.sqrt(w * bend_tau)[:, :, None] * dtau).reshape(-1, self.n)]
+        return np.concatenate(factor)
+
     @property
     def least_squares(self) -> bool:
         """True if the whole cost is a sum of squares (Gauss–Newton applies)."""
@@ -274,6 +300,15 @@ class Transcription:
         e = self.evaluate(x)
         rows = Rows.stack([kind.rows(e) for kind in self.kinds], self.n)
         return rows.value, rows.jacobian, rows.lower, rows.upper
+
+    def max_violation(self, x: np.ndarray) -> float:
+        """Largest violation of any row, bound or equality at x (scaled units)."""
+        c, _, lower, upper = self.inequalities(x)
+        lb, ub = self.bounds()
+        A, b = self.linear_equalities()
+        return float(max(np.max(np.maximum(c - upper, lower - c), initial=0.0),
+                         np.max(np.maximum(x - ub, lb - x), initial=0.0),
+                         np.max(np.abs(A @ x - b), initial=0.0)))
 
     def _moving_directions(self, candidates: np.ndarray, jacobian: str) -> np.ndarray:
         """The candidate unit directions (rows) along which the end effector can move.
@@ -347,22 +382,37 @@ class Transcription:
         return out
 
     def second_order(self, x: np.ndarray, z_in: np.ndarray) -> np.ndarray:
-        """The Lagrangian Hessian beyond Gauss–Newton, (n, n), for the energy cost.
+        """The Lagrangian Hessian beyond the cost's Gauss–Newton matrix, (n, n).
 
-        ``sum_i R_i grad^2 R_i + sum_i z_i grad^2 c_i`` with ``R`` the residuals handed to
-        the solver (:func:`fictload.planning.nlp.to_nlp`: ``sqrt(2)`` times :meth:`residuals`, so
-        the first sum is ``2 sum r grad^2 r``) and ``c`` the rows of :meth:`inequalities`,
-        each kind's from its :meth:`ConstraintKind.curvature`. Everything that is a
+        The Hessian of the scaled cost minus ``L'L`` (:meth:`cost_factor`) plus
+        ``sum_i z_i grad^2 c_i`` over the rows ``c`` of :meth:`inequalities`, each kind's
+        from its :meth:`ConstraintKind.curvature`. For a sum of squares ``sum r^2`` the
+        cost part is ``2 sum r grad^2 r``; for the metabolic cost see
+        :func:`~fictload.planning.costs.metabolic_curvature`. Everything that is a
         function of the torques enters through one :meth:`torque_curvature` call.
         """
         e = self.evaluate(x)
         w = (self.weights * self.cost_scale)[:, None]
         weights = np.zeros((len(self.times), self.nv))  # on d^2 tau_ki / dx^2
-        weights[:, self.real] += 2.0 * w * e.tau[:, self.real]
+        out = np.zeros((self.n, self.n))
+        if self.task.cost == "energy":
+            weights[:, self.real] += 2.0 * w * e.tau[:, self.real]
+        else:
+            # Metabolic: phi'(p) (v d2tau + dtau dv' + dv dtau') + h phi'(tau) d2tau
+            # (:func:`~fictload.planning.costs.metabolic_curvature`).
+            tau, vel = e.tau[:, self.real], e.v[:, self.real]
+            _, drate_tau, _ = metabolic_rate(tau, vel, self.maintenance_heat(),
+                                             self.task.metabolic.smoothing)
+            _, slope_p, _ = metabolic_curvature(tau, vel, self.maintenance_heat(),
+                                                self.task.metabolic.smoothing)
+            weights[:, self.real] += w * drate_tau
+            cross_terms = np.einsum("kj,kjn,kjm->nm", w * slope_p,
+                                    e.dtau[:, e.positions(self.real)],
+                                    self._real_velocity_jacobian)
+            out += cross_terms + cross_terms.T
         for joint, weight in self.task.constraint_load_weight.items():
             rows = self.load_rows[joint]
             weights[:, rows] += 2.0 * weight * w * e.tau[:, rows]
-        out = np.zeros((self.n, self.n))
         for kind, rows in zip(self.kinds, self._slices, strict=True):
             curvature = kind.curvature(e, z_in[rows]) if not kind.gauss_newton else None
             if curvature is not None and curvature.torque is not None:
