@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,7 +29,7 @@ from ..solvers.problem import SQPResult
 from ..solvers.threads import single_threaded
 from .bspline import BSplineBasis
 from .feasibility import Phase1Result, phase1
-from .guess import fit_control_points, initial_guess
+from .guess import SeedOutcome, Start, fit_control_points, starting_point
 from .task import Task, load_task, task_models
 from .transcription import Transcription
 
@@ -102,6 +102,9 @@ class PlanResult:
             ``None`` when no solve ran.
         phase1: The phase-1 solve behind an ``infeasible`` verdict or an unclassified
             stop (:mod:`fictload.planning.feasibility`), ``None`` when none ran.
+        seed: The initial guess the solve started from (the multi-start's winner,
+            :mod:`fictload.planning.guess`).
+        seeds: Every seed's short-solve outcome (empty for a given guess).
     """
 
     status: str
@@ -119,6 +122,8 @@ class PlanResult:
     history: list[dict[str, float]] = field(default_factory=list)
     solution: SQPResult | None = None
     phase1: Phase1Result | None = None
+    seed: str = ""
+    seeds: tuple[SeedOutcome, ...] = ()
 
     @property
     def basis(self) -> BSplineBasis:
@@ -251,7 +256,8 @@ EXIT_CODES = {"optimal": 0, "infeasible": 1, "iteration_limit": 3, "error": 4}
 
 @single_threaded
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
-         check_first: bool = True, solver: str | None = None) -> PlanResult:
+         check_first: bool = True, solver: str | None = None,
+         seeds: Mapping[str, np.ndarray] | None = None) -> PlanResult:
     """Plan the optimal motion of a task.
 
     Verdicts (``PlanResult.status``):
@@ -272,6 +278,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         check_first: Run the static screen (zero acceleration) first; a task it flags is
             tried dynamically (phase-1) before any verdict.
         solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
+        seeds: Extra initial guesses for the multi-start, full control points (nc, nv)
+            by name (e.g. the plan of a tighter task).
 
     Returns:
         The :class:`PlanResult`.
@@ -290,9 +298,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         diagnosis = analyse(task, robot, effort, progress)
         if progress:
             progress(diagnosis.message())
-    if progress:
-        progress("initial guess ...")
-    x0 = initial_guess(task, robot, effort, transcription)
+    start = starting_point(task, robot, effort, transcription, name, seeds, progress)
+    x0 = start.x
     certificate = None
     setup = time.perf_counter() - started
     if diagnosis is not None and not diagnosis.feasible:
@@ -306,17 +313,17 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         certificate = phase1(transcription, start, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, started=started)
+                               setup=setup, started=started, start=start)
         if certificate.feasible:
             x0 = certificate.x  # start the optimisation from the feasible motion found
     solution, history, violations = _solve(transcription, x0, name, progress)
-    iterations = solution.iterations
+    iterations = start.iterations + solution.iterations
     worst = max(v["max"] for v in violations.values())
     if not (solution.status == "optimal" and worst <= tolerance) and worst > tolerance:
         certificate = phase1(transcription, solution.x, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, started=started, solution=solution,
+                               setup=setup, started=started, start=start, solution=solution,
                                history=history)
         if certificate.feasible and solution.status != "iteration_limit":
             if progress:
@@ -341,7 +348,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                       setup_time=setup, solver=name,
                       control_points=transcription.control_points(solution.x),
                       violations=violations, diagnosis=diagnosis, history=history,
-                      solution=solution, phase1=certificate)
+                      solution=solution, phase1=certificate, seed=start.seed,
+                      seeds=start.seeds)
 
 
 def _solve(transcription: Transcription, x0: np.ndarray, name: str,
@@ -371,7 +379,7 @@ def _screen_start(diagnosis: Diagnosis, transcription: Transcription) -> np.ndar
 
 def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcription,
                 certificate: Phase1Result, diagnosis: Diagnosis | None, setup: float,
-                started: float, solution: SQPResult | None = None,
+                started: float, start: Start, solution: SQPResult | None = None,
                 history: list[dict[str, float]] | None = None) -> PlanResult:
     """The ``infeasible`` verdict on a phase-1 certificate; its motion is the phase-1 point
     (the least violating one found)."""
@@ -387,7 +395,7 @@ def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcr
                       control_points=transcription.control_points(certificate.x),
                       violations=measure_violations(transcription, certificate.x),
                       diagnosis=diagnosis, history=history or [], solution=solution,
-                      phase1=certificate)
+                      phase1=certificate, seed=start.seed, seeds=start.seeds)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray
