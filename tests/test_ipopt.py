@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_sqp import hs035, hs071
+from test_sqp import hs035, hs071, large_residual_problem
 
 from fictload.solvers.ipopt import solve_ipopt
-from fictload.solvers.problem import NLPProblem, SQPOptions
+from fictload.solvers.problem import SQPOptions
 from fictload.solvers.sqp import solve_sqp
 
 pytest.importorskip("casadi")
@@ -38,21 +38,6 @@ def test_ipopt_success_short_of_our_kkt_test_is_not_called_optimal():
     problem, x0 = hs035()
     result = solve_ipopt(problem, x0, SQPOptions(tolerance=1e-9))
     assert result.status == "error" and "miss the tolerances" in result.message
-
-
-def large_residual_problem() -> NLPProblem:
-    """r(x) = A x + b |x|^2 - c on x0 + x1 + x2 = 1, with its exact residual curvature."""
-    rng = np.random.default_rng(3)
-    a, b, c = rng.normal(size=(4, 3)), 0.3 * rng.normal(size=4), 3.0 + rng.normal(size=4)
-
-    def residual(x):
-        return a @ x + b * (x @ x) - c, a + 2.0 * np.outer(b, x)
-
-    def constraints(x):
-        return np.array([x.sum() - 1.0]), np.ones((1, 3)), np.zeros(0), np.zeros((0, 3))
-
-    return NLPProblem(n=3, residual=residual, constraints=constraints, n_eq=1,
-                      second_order=lambda x, y, z: 2.0 * float(residual(x)[0] @ b) * np.eye(3))
 
 
 @pytest.mark.parametrize("hessian", ["gauss_newton", "bfgs"])

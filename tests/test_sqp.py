@@ -403,12 +403,9 @@ def test_inconsistent_sizes_raise_value_error():
                   SQPOptions(hessian="gauss_newton"))
 
 
-def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
-    """Large residuals at the optimum: Gauss-Newton crawls, the exact reduced Hessian not.
-
-    r(x) = A x + b |x|^2 - c with x0 + x1 + x2 = 1; the residual curvature
-    sum r_i grad^2 r_i = 2 (r . b) I is what Gauss-Newton leaves out.
-    """
+def large_residual_problem() -> NLPProblem:
+    """r(x) = A x + b |x|^2 - c with x0 + x1 + x2 = 1 and its exact residual curvature
+    ``sum r_i grad^2 r_i = 2 (r . b) I`` (what Gauss-Newton leaves out) as second_order."""
     rng = np.random.default_rng(3)
     a, b, c = rng.normal(size=(4, 3)), 0.3 * rng.normal(size=4), 3.0 + rng.normal(size=4)
 
@@ -418,12 +415,15 @@ def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
     def constraints(x):
         return np.array([x.sum() - 1.0]), np.ones((1, 3)), np.zeros(0), np.zeros((0, 3))
 
-    def second_order(x, y, z):
-        return 2.0 * float(residual(x)[0] @ b) * np.eye(3)
+    return NLPProblem(n=3, residual=residual, constraints=constraints, n_eq=1,
+                      second_order=lambda x, y, z: 2.0 * float(residual(x)[0] @ b) * np.eye(3))
 
+
+def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
+    """Large residuals at the optimum: Gauss-Newton crawls, the exact reduced Hessian not."""
     options = SQPOptions(hessian="gauss_newton", tolerance=1e-9, max_iter=30)
-    plain = NLPProblem(n=3, residual=residual, constraints=constraints, n_eq=1)
-    exact = dataclasses.replace(plain, second_order=second_order)
+    exact = large_residual_problem()
+    plain = dataclasses.replace(exact, second_order=None)
     slow, fast = solve_sqp(plain, np.zeros(3), options), solve_sqp(exact, np.zeros(3), options)
     assert slow.status == "iteration_limit"
     assert fast.status == "optimal" and fast.iterations <= 8
