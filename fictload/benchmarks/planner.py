@@ -33,7 +33,7 @@ from typing import Any
 from ..models.bundled import planar_chain
 from ..planning.planner import plan
 from ..planning.task import Task, load_task
-from ..robot.dh import save_table
+from ..robot.dh_io import save_table
 from . import record
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
