@@ -27,8 +27,9 @@ Planning (task -> B-spline transcription -> solver -> result)
         Optimal dynamic motion planning (the paper's sections 4 and 5.2).
 
 Solvers (know no robot)
-    NLPProblem, SQPOptions, SQPResult, solve_sqp, solve_slsqp
-        Our SQP on ProxSuite QPs, and SciPy's SLSQP as the baseline.
+    NLPProblem, SQPOptions, SQPResult, solve_sqp, solve_slsqp, solve_ipopt
+        Our SQP on ProxSuite QPs, SciPy's SLSQP as the baseline, IPOPT (CasADi,
+        optional) as the interior-point peer.
 
 Applications
     run_sweep, expand_cases
@@ -75,6 +76,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "solvers.problem": ("NLPProblem", "SQPOptions", "SQPResult"),
     "solvers.sqp": ("solve_sqp",),
     "solvers.slsqp": ("solve_slsqp",),
+    "solvers.ipopt": ("solve_ipopt",),
     "sweep": ("run_sweep", "expand_cases"),
     "exceptions": (
         "FictloadError", "TableError", "ExtensionError", "ConversionError", "ModelError",
@@ -132,6 +134,7 @@ __all__ = [
     "run_sweep",
     "save_table",
     "sine_motion",
+    "solve_ipopt",
     "solve_slsqp",
     "solve_sqp",
     "table_from_dict",
@@ -187,6 +190,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .robot.model import ConstraintSite, RobotModel, model_from_table, model_from_urdf
     from .robot.urdf import table_to_urdf_string, write_urdf
     from .robot.urdf_fictitious import add_fictitious_file, model_with_fictitious
+    from .solvers.ipopt import solve_ipopt
     from .solvers.problem import NLPProblem, SQPOptions, SQPResult
     from .solvers.slsqp import solve_slsqp
     from .solvers.sqp import solve_sqp
