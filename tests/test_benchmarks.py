@@ -19,14 +19,14 @@ def test_record_header_names_date_commit_machine_and_versions(tmp_path):
 
 def test_planner_markdown_shows_ratios_to_ipopt_and_the_end_to_end_split():
     entry = {"status": "optimal", "iterations": 13, "cost": 2.0, "solve_s": 0.2,
-             "setup_s": 0.5, "n": 39, "ratio_to_ipopt": 0.5}
+             "solve_cpu_s": 0.1, "setup_s": 0.5, "n": 39, "ratio_to_ipopt": 0.5}
     data = {**record.header(), "ipopt_max_iter": 3000,
             "cases": {"3R 1 N": {"sqp": entry, "ipopt": {**entry, "ratio_to_ipopt": 1.0}}},
             "end_to_end": {"3R 1 N": {"status": "optimal", "total_s": 3.0, "import_s": 1.0,
                                       "setup_s": 1.5, "solve_s": 0.2, "rest_s": 0.3}},
             "under_load": {}}
     text = planner.markdown(data)
-    assert "| 3R 1 N | 39 | sqp | optimal | 13 | 2 | 0.200 | 0.50 | 0.50 |" in text
+    assert "| 3R 1 N | 39 | sqp | optimal | 13 | 2 | 0.200 | 0.100 | 0.50 | 0.50 |" in text
     assert "| 3R 1 N | optimal | 3.00 | 1.00 | 1.50 | 0.20 | 0.30 |" in text
 
 

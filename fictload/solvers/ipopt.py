@@ -197,7 +197,7 @@ def solve_ipopt(problem: NLPProblem, x0: np.ndarray, options: SQPOptions | None 
     wrapped = _Problem(pb, x0, exact_hessian, gauss_newton)
     # The clock starts after the pattern detection, which a hand-written CasADi model
     # would not need: the peer's time is CasADi's set-up and IPOPT's solve.
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     NumpyCallback = _callback_class(casadi)
     Sparsity = casadi.Sparsity
     n, m = pb.n, pb.n_eq + pb.n_in
@@ -255,7 +255,8 @@ def solve_ipopt(problem: NLPProblem, x0: np.ndarray, options: SQPOptions | None 
                    f"{ev.max_violation:.1e} miss the tolerances")
     return SQPResult(x=x, f=ev.f, status=status, iterations=int(stats.get("iter_count", 0)),
                      multipliers=mult, kkt_residual=kkt, max_violation=ev.max_violation,
-                     wall_time=time.perf_counter() - start, history=tuple(iterations),
+                     wall_time=time.perf_counter() - start,
+                     cpu_time=time.process_time() - cpu_start, history=tuple(iterations),
                      message=message, n_evaluations=wrapped.n_evaluations + 1)
 
 

@@ -266,6 +266,8 @@ class SQPResult:
         history: One record per major iteration.
         message: Human-readable reason for termination.
         n_evaluations: Number of problem evaluations (objective + constraints together).
+        cpu_time: CPU time of this process over the solve [s]; on a busy machine a fairer
+            yardstick than ``wall_time`` (the solvers run on one thread).
     """
 
     x: np.ndarray
@@ -279,6 +281,7 @@ class SQPResult:
     history: tuple[IterationInfo, ...]
     message: str
     n_evaluations: int
+    cpu_time: float = float("nan")
 
     @property
     def success(self) -> bool:

@@ -44,7 +44,7 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     Returns:
         The result with SciPy's multipliers converted to this module's sign convention.
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     opts = options or SQPOptions()
     pb = problem
     x0 = np.asarray(x0, dtype=float)
@@ -111,4 +111,5 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
                      multipliers=mult, kkt_residual=kkt,
                      max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
+                     cpu_time=time.process_time() - cpu_start,
                      history=(), message=str(raw.message), n_evaluations=n_evaluations)

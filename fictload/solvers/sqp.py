@@ -467,7 +467,7 @@ class _SQPSolver:
     # ---- main loop -------------------------------------------------------------------
 
     def run(self, x0: np.ndarray) -> SQPResult:
-        start = time.perf_counter()
+        start, self._cpu_start = time.perf_counter(), time.process_time()
         pb, opts = self.problem, self.options
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (pb.n,):
@@ -549,8 +549,10 @@ class _SQPSolver:
         ev = state.ev
         return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=k, multipliers=mult,
                          kkt_residual=float(kkt), max_violation=ev.max_violation,
-                         wall_time=time.perf_counter() - start, history=tuple(state.history),
-                         message=message, n_evaluations=state.n_evaluations)
+                         wall_time=time.perf_counter() - start,
+                         cpu_time=time.process_time() - self._cpu_start,
+                         history=tuple(state.history), message=message,
+                         n_evaluations=state.n_evaluations)
 
 
 @single_threaded
