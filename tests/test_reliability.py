@@ -415,3 +415,24 @@ def test_class12_bad_records_are_clean_errors(extended_urdfs, tmp_path):
         bad.write_text(text.replace(old, new, 1))
         with pytest.raises(ConversionError, match=needle):
             load_models(bad)
+
+
+@pytest.mark.parametrize("requests", [["j2"], ["j1:fx,fy,fz:parent"], ["j3:mx,my"],
+                                      ["j1", "j2:fx,fy", "j3:fx,fz,my"]])
+def test_class12_an_extended_table_knows_the_table_it_came_from(requests):
+    from helpers import table_differences
+
+    from fictload import extend
+
+    table = load_table(MODEL)
+    extended = extend(table, [parse_request(r) for r in requests])
+    assert table_differences(table, extended.without_fictitious(), skip=("path",)) == []
+
+
+def test_class12_verify_an_extended_table_without_requests(tmp_path, capsys):
+    ext = tmp_path / "ext.yaml"
+    assert run(capsys, "extend", MODEL, "-f", "j2", "-o", ext)[0] == 0
+    code, out, _ = run(capsys, "verify", ext, "--samples", "5")
+    assert code == 0 and "5 components at j2" in out, out
+    extended, original = load_models(ext)
+    assert original.nv == 3 and extended.nv == 8

@@ -75,6 +75,8 @@ def summary(result: PlanResult) -> dict:
                               "worst_margin": float(d.margins[d.worst]),
                               "margins": d.margins.tolist(), "times": d.times.tolist(),
                               "binding_joints": d.joints}
+    else:  # the key is always there: null says no static check ran (--no-check, no path)
+        out["feasibility"] = None
     return out
 
 

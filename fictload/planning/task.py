@@ -147,8 +147,10 @@ class SolverOptions:
     """How to solve the transcribed problem.
 
     Attributes:
-        name: ``slsqp`` (scipy's SLSQP, the default: it converges on every bundled task)
-            or ``sqp`` (ours, on ProxSuite QPs; see the README for its current limits).
+        name: ``slsqp`` (SciPy's SLSQP, the default) or ``sqp`` (ours, on ProxSuite
+            QPs). Neither is claimed to converge on every task: which one reaches
+            ``optimal`` on which bundled task, and how fast, is measured in the benchmark
+            record that the README quotes.
         max_iter: Iteration limit.
         tolerance: KKT (optimality) tolerance, relative.
         feasibility: Constraint-violation tolerance (on scaled constraints).

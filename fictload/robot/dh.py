@@ -286,6 +286,23 @@ class DHTable:
         """World pose of the tool frame, shape (4, 4)."""
         return self.frames(q)[-1] @ self.tool
 
+    def without_fictitious(self) -> DHTable:
+        """The table before its extension: fictitious rows dropped, real rows back at
+        their original parameters with their link's body (which the extension moved to
+        the last row of the group, ending at the same DH frame)."""
+        if not self.fictitious_joints:
+            return self
+        body = self.body_rows()
+        rows = []
+        for i, joint in enumerate(self.joints):
+            if joint.fictitious:
+                continue
+            carrier = self.joints[body[i]]
+            theta, d, a, alpha = joint.dh_original
+            rows.append(replace(joint, theta=theta, d=d, a=a, alpha=alpha, original=None,
+                                mass=carrier.mass, com=carrier.com, inertia=carrier.inertia))
+        return self.with_joints(rows)
+
     def with_joints(self, joints: Sequence[DHJoint], **changes: Any) -> DHTable:
         """Copy of the table with other rows (and optionally other fields)."""
         return replace(self, joints=tuple(joints), **changes)

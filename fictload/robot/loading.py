@@ -100,7 +100,9 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
         if lock or keep:
             raise ModelError(f"{path}: only URDF models can be reduced with lock/keep")
         table = load_table(path, strict=strict)
-        models = (model_from_table(table, requests), model_from_table(table))
+        # An extended table's oracle is the table it was extended from.
+        models = (model_from_table(table, requests),
+                  model_from_table(table.without_fictitious()))
     if gravity is not None:
         for robot in models:
             robot.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
