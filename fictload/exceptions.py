@@ -12,13 +12,19 @@ import difflib
 from collections.abc import Iterable
 
 
-def did_you_mean(word: str, options: Iterable[str]) -> str:
-    """`` (did you mean 'x'?)`` for the closest of ``options`` to ``word``, or ``""``."""
+def closest(word: str, options: Iterable[str]) -> str | None:
+    """The option closest to ``word`` (a typo or an abbreviation of it), or ``None``."""
     options = list(options)
     close = difflib.get_close_matches(word, options, n=1)
     if not close and len(word) >= 3:  # abbreviations difflib misses: tol -> tolerance
         close = [o for o in options if o.startswith(word)][:1]
-    return f" (did you mean '{close[0]}'?)" if close else ""
+    return close[0] if close else None
+
+
+def did_you_mean(word: str, options: Iterable[str]) -> str:
+    """`` (did you mean 'x'?)`` for the closest of ``options`` to ``word``, or ``""``."""
+    close = closest(word, options)
+    return f" (did you mean '{close}'?)" if close else ""
 
 
 class FictloadError(Exception):

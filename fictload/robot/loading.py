@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError, did_you_mean
+from ..exceptions import ModelError, closest
 from .dh_io import load_table
 from .fictitious import FictitiousRequest
 from .model import RobotModel, model_from_table
@@ -60,8 +60,13 @@ def resolve_source(source: str | os.PathLike) -> Path:
     path = robots / relative
     if not relative or not path.is_file():
         near = sorted(str(p.relative_to(robots)) for p in robots.rglob("*.urdf"))
+        guess = closest(relative, near)
+        if guess is None:  # often only the file name is right: suggest where it is
+            by_name = {Path(n).name: n for n in reversed(near)}
+            guess = by_name.get(closest(Path(relative).name, by_name) or "")
+        hint = f" (did you mean '{guess}'?)" if guess else ""
         raise ModelError(f"{text}: no such file in example-robot-data's robots folder "
-                         f"{robots}{did_you_mean(relative, near)}", source=text)
+                         f"{robots}{hint}", source=text)
     return path
 
 
