@@ -20,7 +20,7 @@ import numpy as np
 import yaml
 
 from ..exceptions import FileError, TableError, did_you_mean
-from ..files import read_structured_file
+from ..files import read_structured_file, write_text_atomic
 from .dh import (
     COMPONENTS,
     CONVENTIONS,
@@ -410,4 +410,4 @@ def save_table(table: DHTable, path: str | Path) -> None:
     """Write a table file; the format follows the suffix (``.json`` or YAML)."""
     path = Path(path)
     text = dump_table(table, "json" if path.suffix.lower() == ".json" else "yaml")
-    path.write_text(text)
+    write_text_atomic(path, text)

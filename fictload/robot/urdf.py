@@ -25,6 +25,7 @@ import yourdfpy
 from lxml import etree
 
 from ..exceptions import ConversionError
+from ..files import write_text_atomic
 from .dh import DHTable, rot_x, rot_z, row_transform, trans
 from .fictitious import reporting_offset, site_parent_link
 from .urdf_metadata import RecordedConstraint, add_constraint_elements
@@ -136,9 +137,10 @@ def table_to_urdf_string(table: DHTable) -> str:
 
 
 def write_urdf(table: DHTable, path: str | Path) -> Path:
-    """Write the URDF of ``table`` to ``path`` (parent folders must exist)."""
-    path = Path(path)
-    text = table_to_urdf_string(table)
-    path.write_text(text)
-    return path
+    """Write the URDF of ``table`` to ``path`` (parent folders must exist).
+
+    Raises:
+        FileError: ``path`` cannot be written (nothing is left half-written).
+    """
+    return write_text_atomic(path, table_to_urdf_string(table))
 

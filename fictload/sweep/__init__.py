@@ -19,8 +19,10 @@ stop are integers and every step is whole). Ranges and plain items can be mixed.
 
 **Cases.** Several ``--set`` give the Cartesian product, the first ``--set`` varying
 slowest; ``--zip`` pairs them instead (all must have the same number of values). Cases
-are numbered in that order from 0, deterministically. Every case's task is validated —
-fields, and names against the model — before anything runs. Relative paths inside the
+are numbered in that order from 0, deterministically. Every case's task is validated as
+fully as ``fictload plan`` would (fields, names against the model, the transcription)
+before anything runs or is written; so are OUTDIR's writability and, with
+``--scheduler``, the address and the connection to the scheduler. Relative paths inside the
 task (``model``) stay relative to the original task file.
 
 **Running.** Cases run in local processes (``concurrent.futures.ProcessPoolExecutor``,
