@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -87,6 +88,9 @@ def _configured(task: Task, solver: Solver, ipopt_max_iter: int) -> Task:
 def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_iter: int,
                progress: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
     """Plans ``task`` with every solver, interleaved, ``repeats`` times."""
+    if task.cost != "energy":
+        # Without exact second derivatives "ipopt" already runs IPOPT's L-BFGS.
+        solvers = [s for s in solvers if not (s.ipopt and s.hessian == "bfgs")]
     runs: dict[str, list[dict[str, Any]]] = {s.label: [] for s in solvers}
     for repeat in range(repeats):
         for solver in solvers:
@@ -128,7 +132,7 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
     script = Path(sys.executable).with_name("fictload")
     command = [sys.executable, str(script), "plan", str(task_file), "--solver", "sqp",
                "--no-plots", "-o"]
-    totals, imports, setups, solves, status = [], [], [], [], None
+    totals, setups, solves, status = [], [], [], None
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as out:
             start = time.perf_counter()
@@ -138,10 +142,11 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
             setups.append(summary["setup_time_s"])
             solves.append(summary["wall_time_s"])
             status = summary["status"]
-        with tempfile.TemporaryDirectory() as out:
-            run = subprocess.run([sys.executable, "-X", "importtime", *command[1:], out],
-                                 capture_output=True, text=True, check=False)
-            imports.append(_import_seconds(run.stderr))
+    # The imports are the same in every run: one run under ``-X importtime`` tells them.
+    with tempfile.TemporaryDirectory() as out:
+        run = subprocess.run([sys.executable, "-X", "importtime", *command[1:], out],
+                             capture_output=True, text=True, check=False)
+        imports = [_import_seconds(run.stderr)]
     total, imported = statistics.median(totals), statistics.median(imports)
     setup, solve = statistics.median(setups), statistics.median(solves)
     return {"status": status, "total_s": total, "import_s": imported, "setup_s": setup,
@@ -163,22 +168,35 @@ class BusyProcess:
 
 
 def under_load(task: Task, solvers: Sequence[Solver], repeats: int,
-               ipopt_max_iter: int) -> dict[str, dict[str, float]]:
-    """Median solve time of each solver alone and beside one busy process."""
-    out: dict[str, dict[str, float]] = {}
-    quiet = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
-    with BusyProcess():
-        busy = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
-    for label in quiet:
-        out[label] = {"quiet_s": quiet[label]["solve_s"], "busy_s": busy[label]["solve_s"],
-                      "same_result": (quiet[label]["iterations"], quiet[label]["status"])
-                      == (busy[label]["iterations"], busy[label]["status"])}
+               ipopt_max_iter: int) -> dict[str, dict[str, Any]]:
+    """Median solve time of each solver alone and beside one busy process, with the thread
+    pools pinned to one thread (the default) and left to BLAS (``FICTLOAD_THREADS=0``)."""
+    out: dict[str, dict[str, Any]] = {label: {} for label in (s.label for s in solvers)}
+    previous = os.environ.get("FICTLOAD_THREADS")
+    try:
+        for threads, name in (("1", "pinned"), ("0", "unpinned")):
+            os.environ["FICTLOAD_THREADS"] = threads
+            quiet = solve_case(task, solvers, repeats, ipopt_max_iter, progress=lambda _: None)
+            with BusyProcess():
+                busy = solve_case(task, solvers, repeats, ipopt_max_iter,
+                                  progress=lambda _: None)
+            for label in quiet:
+                out[label][name] = {
+                    "quiet_s": quiet[label]["solve_s"], "busy_s": busy[label]["solve_s"],
+                    "same_result": (quiet[label]["iterations"], quiet[label]["cost"])
+                    == (busy[label]["iterations"], busy[label]["cost"])}
+    finally:
+        if previous is None:
+            os.environ.pop("FICTLOAD_THREADS", None)
+        else:
+            os.environ["FICTLOAD_THREADS"] = previous
     return out
 
 
 def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
         tasks: Sequence[str] | None = None, ipopt_max_iter: int = 3000,
         e2e_tasks: Sequence[str] = ("3R 1 N", "human energy"), e2e_repeats: int = 3,
+        e2e_slow_repeats: int = 1,
         load: bool = True, progress: Callable[[str], None] = print) -> dict[str, Any]:
     """Runs the whole benchmark and returns the record (see :func:`markdown`).
 
@@ -189,7 +207,8 @@ def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
         tasks: Labels of :data:`PAPER_TASKS` to run (default: all).
         ipopt_max_iter: IPOPT's iteration cap.
         e2e_tasks: Labels of the tasks timed end to end.
-        e2e_repeats: Process runs per end-to-end task.
+        e2e_repeats: Process runs per end-to-end 3R task.
+        e2e_slow_repeats: Process runs per end-to-end human task.
         load: Also time the 3R 1 N solves beside a busy process.
     """
     data: dict[str, Any] = {**record.header(), "solvers": [s.label for s in SOLVERS],
@@ -206,7 +225,8 @@ def run(repeats: int = 3, slow_repeats: int = 1, chains: Sequence[int] = (10,),
             data["cases"][label] = solve_case(task, SOLVERS, count, ipopt_max_iter, progress)
     for label in e2e_tasks:
         progress(f"end to end: {label}")
-        data["end_to_end"][label] = end_to_end(files[label], e2e_repeats)
+        data["end_to_end"][label] = end_to_end(
+            files[label], e2e_slow_repeats if label.startswith("human") else e2e_repeats)
     if load:
         progress("3R 1 N beside a busy process")
         data["under_load"]["3R 1 N"] = under_load(load_task(files["3R 1 N"]), SOLVERS,
@@ -243,12 +263,16 @@ def markdown(data: dict[str, Any]) -> str:
                          f"| {e['setup_s']:.2f} | {e['solve_s']:.2f} | {e['rest_s']:.2f} |")
     if data["under_load"]:
         lines += ["", "## Beside one busy process (solve [s], median)", "",
-                  "| task | solver | alone | beside a busy process | same status and "
-                  "iterations |", "|---|---|---|---|---|"]
+                  "BLAS/OpenMP pools pinned to one thread (the default) or left to BLAS "
+                  "(`FICTLOAD_THREADS=0`).", "",
+                  "| task | solver | threads | alone | beside a busy process | slow-down | "
+                  "same iterations and cost |", "|---|---|---|---|---|---|---|"]
         for task, solvers in data["under_load"].items():
-            for label, e in solvers.items():
-                lines.append(f"| {task} | {label} | {e['quiet_s']:.3f} | {e['busy_s']:.3f} | "
-                             f"{'yes' if e['same_result'] else 'no'} |")
+            for label, modes in solvers.items():
+                for mode, e in modes.items():
+                    lines.append(f"| {task} | {label} | {mode} | {e['quiet_s']:.3f} | "
+                                 f"{e['busy_s']:.3f} | {e['busy_s'] / e['quiet_s']:.2f}x | "
+                                 f"{'yes' if e['same_result'] else 'no'} |")
     return "\n".join(lines)
 
 
@@ -266,6 +290,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                         + ", ".join(label for label, _ in PAPER_TASKS))
     parser.add_argument("--e2e", default="3R 1 N,human energy",
                         help="tasks timed end to end ('' for none)")
+    parser.add_argument("--e2e-repeats", type=int, default=3)
     parser.add_argument("--no-load", action="store_true", help="skip the busy-process pass")
     parser.add_argument("--ipopt-max-iter", type=int, default=3000)
     parser.add_argument("--output", default=None, help="record folder (default benchmarks/)")
@@ -275,7 +300,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                chains=[int(c) for c in args.chains.split(",") if c],
                tasks=args.tasks.split(",") if args.tasks else None,
                ipopt_max_iter=args.ipopt_max_iter,
-               e2e_tasks=[t for t in args.e2e.split(",") if t], load=not args.no_load)
+               e2e_tasks=[t for t in args.e2e.split(",") if t], e2e_repeats=args.e2e_repeats,
+               e2e_slow_repeats=args.slow_repeats, load=not args.no_load)
     text = markdown(data)
     paths = record.write(args.name, data, text,
                          Path(args.output) if args.output else None)
