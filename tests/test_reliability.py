@@ -223,6 +223,15 @@ def test_class7_sweep_validates_what_only_the_transcription_sees(tmp_path, capsy
     assert not out.exists()
 
 
+def test_class7_sweep_finds_an_unreachable_path_before_running(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "sweep", write_task(tmp_path), "-o", out, "--quiet", "--set",
+                       "path.to=[1.5,0.866,0],[4.0,0.0,0]")
+    assert code == 2
+    one_line_error(err, "case 1", "out of reach of 'j3_link'")
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------ 8. task errors name field
 
 

@@ -143,16 +143,23 @@ class SweepResult:
 
 def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base: Path,
                    source: str) -> None:
-    """Validate every case's task: fields, then names and sizes against its model.
+    """Validate every case as ``plan`` would before it solves: fields, names and sizes
+    against the model, the transcription, and that the path is within reach.
+
+    The reach check (the initial guess's inverse kinematics along the path) runs once per
+    distinct geometry (model, end effector, path, samples, guess), not once per case: a
+    sweep over loads or limits pays for it once.
 
     Raises:
         TaskError: One line naming the case, its values and the field.
     """
+    from ..planning.guess import initial_guess
     from ..planning.planner import check_task, effort_limits
     from ..planning.task import check_constraint_load_fields, task_from_dict, task_models
     from ..planning.transcription import Transcription
 
     models: dict[tuple[Any, ...], Any] = {}
+    reached: set[tuple[Any, ...]] = set()
     for index, (values, mapping) in enumerate(cases):
         try:
             task = task_from_dict(mapping, base, source)
@@ -164,7 +171,16 @@ def validate_cases(cases: Sequence[tuple[dict[str, Any], dict[str, Any]]], base:
             check_task(task, robot)
             # What plan() builds before it solves: the transcription checks the rest
             # (constraint-load rows, maintenance heat sizes, ...).
-            Transcription(task, robot, effort_limits(task, robot))
+            effort = effort_limits(task, robot)
+            transcription = Transcription(task, robot, effort)
+            geometry = (key, task.end_effector, task.point, task.samples, task.quadrature,
+                        task.degree, task.control_points, task.rest_to_rest,
+                        None if task.path is None else (task.path.points.tobytes(),
+                                                        task.path.timing),
+                        json.dumps(task.initial_guess, sort_keys=True))
+            if geometry not in reached:
+                initial_guess(task, robot, effort, transcription)
+                reached.add(geometry)
         except FictloadError as exc:
             raise TaskError(f"case {index} ({case_label(values)}): {exc}",
                             source=exc.source, field=exc.field) from None
