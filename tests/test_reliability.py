@@ -377,7 +377,7 @@ def test_class12_read_back_everywhere(extended_urdfs, capsys, route):
         ("j3", "fx", "child"), ("j3", "fy", "child")]
     assert original.names == ("j1", "j2", "j3") and not original.fictitious
     # The same reporting frame as the model built with the request.
-    reference = load_models(MODEL, [parse_request("j3:fx,fy")])[0].sites["j3"]
+    reference = load_models(MODEL, ["j3:fx,fy"])[0].sites["j3"]  # text, as on the CLI
     site = extended.sites["j3"]
     assert reference.offset.isApprox(site.offset, 1e-12)
     code, out, _ = run(capsys, "verify", path, "--samples", "7")

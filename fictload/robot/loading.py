@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from ..exceptions import ModelError, closest
 from .dh_io import load_table
-from .fictitious import FictitiousRequest
+from .fictitious import FictitiousRequest, parse_request
 from .model import RobotModel, model_from_table
 
 __all__ = ["EXAMPLE_ROBOT_DATA", "example_robots_dir", "load_models", "resolve_source"]
@@ -70,7 +70,8 @@ def resolve_source(source: str | os.PathLike) -> Path:
     return path
 
 
-def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousRequest] = (), *,
+def load_models(source: str | os.PathLike,
+                fictitious: Iterable[FictitiousRequest | str] = (), *,
                 lock: Sequence[str] = (), keep: Sequence[str] = (),
                 gravity: Sequence[float] | None = None,
                 strict: bool = False) -> tuple[RobotModel, RobotModel]:
@@ -79,7 +80,8 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
     Args:
         source: A DH table (``.yaml``, ``.yml``, ``.json``), a ``.urdf`` file, or
             ``example-robot-data:<path under robots/>``.
-        fictitious: Fictitious-joint requests; none gives two equal models.
+        fictitious: Fictitious-joint requests, or their text ``"j3:fx,fy"``; none gives
+            the model as it is (with the fictitious joints the file itself records).
         lock: URDF only: real joints to lock at 0 (become fixed joints).
         keep: URDF only: alternatively, the real joints to keep; all others locked.
         gravity: Gravity [m/s^2], shape (3,); ``None`` keeps the table's (URDF: -9.81 z).
@@ -94,7 +96,8 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
         ModelError: ``lock`` / ``keep`` on a DH table, or an unknown joint in them.
     """
     path = resolve_source(source)
-    requests = list(fictitious)
+    # Strings as on the command line ("j3:fx,fy") work for tables as for URDFs.
+    requests = [parse_request(r) if isinstance(r, str) else r for r in fictitious]
     if path.suffix.lower() == ".urdf":
         from .urdf_fictitious import model_with_fictitious, model_with_sites
 
