@@ -223,6 +223,15 @@ def test_class7_sweep_validates_what_only_the_transcription_sees(tmp_path, capsy
     assert not out.exists()
 
 
+def test_class7_sweep_finds_an_unreachable_path_before_running(tmp_path, capsys):
+    out = tmp_path / "out"
+    code, _, err = run(capsys, "sweep", write_task(tmp_path), "-o", out, "--quiet", "--set",
+                       "path.to=[1.5,0.866,0],[4.0,0.0,0]")
+    assert code == 2
+    one_line_error(err, "case 1", "out of reach of 'j3_link'")
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------ 8. task errors name field
 
 
@@ -368,7 +377,7 @@ def test_class12_read_back_everywhere(extended_urdfs, capsys, route):
         ("j3", "fx", "child"), ("j3", "fy", "child")]
     assert original.names == ("j1", "j2", "j3") and not original.fictitious
     # The same reporting frame as the model built with the request.
-    reference = load_models(MODEL, [parse_request("j3:fx,fy")])[0].sites["j3"]
+    reference = load_models(MODEL, ["j3:fx,fy"])[0].sites["j3"]  # text, as on the CLI
     site = extended.sites["j3"]
     assert reference.offset.isApprox(site.offset, 1e-12)
     code, out, _ = run(capsys, "verify", path, "--samples", "7")
@@ -415,3 +424,24 @@ def test_class12_bad_records_are_clean_errors(extended_urdfs, tmp_path):
         bad.write_text(text.replace(old, new, 1))
         with pytest.raises(ConversionError, match=needle):
             load_models(bad)
+
+
+@pytest.mark.parametrize("requests", [["j2"], ["j1:fx,fy,fz:parent"], ["j3:mx,my"],
+                                      ["j1", "j2:fx,fy", "j3:fx,fz,my"]])
+def test_class12_an_extended_table_knows_the_table_it_came_from(requests):
+    from helpers import table_differences
+
+    from fictload import extend
+
+    table = load_table(MODEL)
+    extended = extend(table, [parse_request(r) for r in requests])
+    assert table_differences(table, extended.without_fictitious(), skip=("path",)) == []
+
+
+def test_class12_verify_an_extended_table_without_requests(tmp_path, capsys):
+    ext = tmp_path / "ext.yaml"
+    assert run(capsys, "extend", MODEL, "-f", "j2", "-o", ext)[0] == 0
+    code, out, _ = run(capsys, "verify", ext, "--samples", "5")
+    assert code == 0 and "5 components at j2" in out, out
+    extended, original = load_models(ext)
+    assert original.nv == 3 and extended.nv == 8
