@@ -6,7 +6,44 @@
   <!-- fictitious joints (zero mass, held at 0; their efforts are constraint loads): j3_fict_fx = j3 fx (child), j3_fict_fy = j3 fy (child) -->
   <link name="world"/>
   <link name="base_link"/>
-  <link name="j1_axis"/>
+  <link name="j1_axis">
+    <visual name="j1_leg_a_body">
+      <geometry>
+        <cylinder radius="0.055059265574105794" length="1.0"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j1_leg_a_end0">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j1_leg_a_end1">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j1_joint">
+      <geometry>
+        <cylinder radius="0.07157704524633754" length="0.1574694995419426"/>
+      </geometry>
+      <origin xyz="0.0 0.0 -0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_joint">
+        <color rgba="0.93 0.55 0.16 1.0"/>
+      </material>
+    </visual>
+  </link>
   <link name="j1_link">
     <inertial>
       <origin xyz="-0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
@@ -14,7 +51,44 @@
       <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.8333333333333334" iyz="0.0" izz="0.8333333333333334"/>
     </inertial>
   </link>
-  <link name="j2_axis"/>
+  <link name="j2_axis">
+    <visual name="j2_leg_a_body">
+      <geometry>
+        <cylinder radius="0.055059265574105794" length="1.0"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j2_leg_a_end0">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j2_leg_a_end1">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j2_joint">
+      <geometry>
+        <cylinder radius="0.07157704524633754" length="0.1574694995419426"/>
+      </geometry>
+      <origin xyz="0.0 0.0 -0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_joint">
+        <color rgba="0.93 0.55 0.16 1.0"/>
+      </material>
+    </visual>
+  </link>
   <link name="j2_link">
     <inertial>
       <origin xyz="-0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>
@@ -22,11 +96,49 @@
       <inertia ixx="0.0" ixy="0.0" ixz="0.0" iyy="0.8333333333333334" iyz="0.0" izz="0.8333333333333334"/>
     </inertial>
   </link>
-  <link name="j3_axis"/>
+  <link name="j3_axis">
+    <visual name="j3_joint">
+      <geometry>
+        <cylinder radius="0.07157704524633754" length="0.1574694995419426"/>
+      </geometry>
+      <origin xyz="0.0 0.0 -0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_joint">
+        <color rgba="0.93 0.55 0.16 1.0"/>
+      </material>
+    </visual>
+  </link>
   <link name="j3_helper"/>
   <link name="j3_fict_fx_axis"/>
   <link name="j3_fict_fx_helper"/>
-  <link name="j3_fict_fy_axis"/>
+  <link name="j3_fict_fy_axis">
+    <visual name="j3_fict_fy_leg_a_body">
+      <geometry>
+        <cylinder radius="0.055059265574105794" length="1.0"/>
+      </geometry>
+      <origin xyz="0.5 0.0 0.0" rpy="-0.0 1.5707963267948966 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j3_fict_fy_leg_a_end0">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="0.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+    <visual name="j3_fict_fy_leg_a_end1">
+      <geometry>
+        <sphere radius="0.055059265574105794"/>
+      </geometry>
+      <origin xyz="1.0 0.0 0.0" rpy="0.0 -0.0 0.0"/>
+      <material name="fictload_link">
+        <color rgba="0.62 0.68 0.78 1.0"/>
+      </material>
+    </visual>
+  </link>
   <link name="j3_link">
     <inertial>
       <origin xyz="-0.5 0.0 0.0" rpy="0.0 -0.0 0.0"/>

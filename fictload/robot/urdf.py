@@ -12,8 +12,9 @@ Naming (DESIGN.md):
   joint ``N`` carries a link ``N_axis`` at ``F_{i-1} Rz(theta) Tz(d)`` and a fixed joint
   ``N_dh`` adds ``Tx(a) Rx(alpha)``; rows inside a fictitious group end at ``N_helper``.
 
-The URDF carries no gravity; the table's gravity is written in a comment and applied to
-the Pinocchio model by :mod:`fictload.robot.model`.
+Links carry visual geometry only (:mod:`fictload.robot.visuals`: capsules along the DH legs,
+joint markers), no collision geometry. The URDF carries no gravity; the table's gravity is
+written in a comment and applied to the Pinocchio model by :mod:`fictload.robot.model`.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from lxml import etree
 
 from ..exceptions import ConversionError
 from .dh import DHTable, rot_x, rot_z, row_transform, trans
+from .visuals import table_visuals
 
 UNLIMITED = 1e9
 """Effort [N m or N] and velocity written when the table gives none: URDF requires both."""
@@ -94,6 +96,9 @@ def table_to_robot(table: DHTable) -> yourdfpy.Robot:
         parent = link
     links.append(yourdfpy.Link(name="tool"))
     joints.append(_fixed("tool_joint", parent, "tool", np.array(table.tool)))
+    visuals = table_visuals(table)
+    for link in links:
+        link.visuals = visuals.get(link.name, [])
     return yourdfpy.Robot(name=table.name, links=links, joints=joints)
 
 
