@@ -25,6 +25,13 @@ Mechanics (loads on a model)
 Planning (task -> B-spline transcription -> solver -> result)
     Task, load_task, task_from_dict, plan, PlanResult, BSplineBasis, write_outputs
         Optimal dynamic motion planning (the paper's sections 4 and 5.2).
+    read_motion, read_loads, motion_loads, MotionLoads
+        Loads along a recorded motion (joint angles from a CSV, e.g. motion capture).
+
+Views
+    write_view, show_view
+        The 3-D view of a result or output folder: one offline HTML file (meshcat), or
+        inline in a Jupyter notebook.
 
 Solvers (know no robot)
     NLPProblem, SQPOptions, SQPResult, solve_sqp, solve_slsqp
@@ -71,6 +78,8 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "planning.planner": ("plan", "PlanResult"),
     "planning.bspline": ("BSplineBasis",),
     "planning.outputs": ("write_outputs",),
+    "planning.recorded": ("read_motion", "read_loads", "motion_loads", "MotionLoads"),
+    "view": ("write_view", "show_view"),
     "solvers.problem": ("NLPProblem", "SQPOptions", "SQPResult"),
     "solvers.sqp": ("solve_sqp",),
     "solvers.slsqp": ("solve_slsqp",),
@@ -98,6 +107,7 @@ __all__ = [
     "JointLoads",
     "JointTerms",
     "ModelError",
+    "MotionLoads",
     "NLPProblem",
     "PlanResult",
     "RobotModel",
@@ -124,11 +134,15 @@ __all__ = [
     "model_from_urdf",
     "model_path",
     "model_with_fictitious",
+    "motion_loads",
     "parse_request",
     "plan",
     "planar_chain",
+    "read_loads",
+    "read_motion",
     "run_sweep",
     "save_table",
+    "show_view",
     "sine_motion",
     "solve_slsqp",
     "solve_sqp",
@@ -137,6 +151,7 @@ __all__ = [
     "task_from_dict",
     "write_outputs",
     "write_urdf",
+    "write_view",
 ]
 
 
@@ -176,6 +191,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .planning.bspline import BSplineBasis
     from .planning.outputs import write_outputs
     from .planning.planner import PlanResult, plan
+    from .planning.recorded import MotionLoads, motion_loads, read_loads, read_motion
     from .planning.task import Task, load_task, task_from_dict
     from .robot.dh import DHJoint, DHTable, load_table, save_table, table_from_dict
     from .robot.fictitious import FictitiousRequest, extend, parse_request
@@ -188,3 +204,4 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .solvers.slsqp import solve_slsqp
     from .solvers.sqp import solve_sqp
     from .sweep import expand_cases, run_sweep
+    from .view import show_view, write_view

@@ -158,6 +158,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
     files = write_outputs(result, outdir, plots=not args.no_plots)
+    if args.view and (outdir / "trajectory_dense.csv").exists():
+        from .view import write_view
+
+        files.append(write_view(outdir, outdir / "view.html"))
     cost = "-" if result.cost != result.cost else f"{result.cost:.6g}"
     print(f"{result.status}: cost {cost}, {result.iterations} iterations, "
           f"{result.wall_time:.3g} s ({result.solver}); {result.message}")
@@ -255,6 +259,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     pl.add_argument("--no-check", action="store_true",
                     help="optimise even if the static feasibility check fails")
+    pl.add_argument("--view", action="store_true",
+                    help="also write OUTDIR/view.html, the 3-D view (see fictload view)")
     pl.set_defaults(func=cmd_plan)
 
     ch = sub.add_parser("check", help="static feasibility of a task along its path")
@@ -265,7 +271,94 @@ def build_parser() -> argparse.ArgumentParser:
     from .sweep import add_sweep_parser
 
     add_sweep_parser(sub)
+    _add_view_parser(sub)
+    _add_loads_parser(sub)
     return parser
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from .view import write_view
+
+    outdir = Path(args.outdir)
+    if not outdir.is_dir():
+        raise UsageError(f"{outdir}: not a fictload result folder (no such folder)")
+    out = Path(args.output) if args.output else outdir / "view.html"
+    if not out.parent.exists():
+        raise UsageError(f"{out}: folder {out.parent} does not exist")
+    write_view(outdir, out)
+    print(f"wrote {out} (open it in a browser; it needs no network)")
+    return 0
+
+
+def _add_view_parser(sub) -> None:
+    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file")
+    view.add_argument("outdir", help="output folder of fictload plan or fictload loads")
+    view.add_argument("-o", "--output", help="HTML file to write (default OUTDIR/view.html)")
+    view.set_defaults(func=cmd_view)
+
+
+def cmd_loads(args: argparse.Namespace) -> int:
+    from .planning.outputs import write_loads_csv, write_loads_outputs
+    from .planning.recorded import motion_loads, read_loads, read_motion
+    from .robot.loading import load_models
+
+    requests = _requests(args.fictitious)
+    if not requests:
+        raise UsageError("loads needs at least one --fictitious JOINT[:components[:side]]")
+    extended, original = load_models(args.model, requests, gravity=args.gravity)
+    real = [extended.names[i] for i in extended.real_indices]
+    recording = read_motion(args.motion, real)
+    loads = read_loads(args.loads) if args.loads else ()
+    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing)
+    print(f"motion: {len(recording.times)} samples over {result.duration:g} s from "
+          f"{args.motion}; {result.profiles.method}")
+    out = Path(args.output)
+    if out.suffix.lower() == ".csv":
+        if not out.parent.exists():
+            raise UsageError(f"{out}: folder {out.parent} does not exist")
+        files = [write_loads_csv(result, out)]
+    else:
+        files = write_loads_outputs(result, out, plots=not args.no_plots)
+        if args.view:
+            from .view import write_view
+
+            files.append(write_view(out, out / "view.html"))
+    print(f"wrote {', '.join(str(f) for f in files[:3])}"
+          + (f" and {len(files) - 3} more" if len(files) > 3 else ""))
+    if args.verify:
+        checks = result.verify(samples=args.samples)
+        for check in checks:
+            print(check.line())
+        failed = [c.name for c in checks if not c.passed]
+        print("all checks passed" if not failed else f"FAILED: {', '.join(failed)}")
+        return 1 if failed else 0
+    return 0
+
+
+def _add_loads_parser(sub) -> None:
+    lo = sub.add_parser("loads", help="constraint loads along a recorded motion (CSV)")
+    lo.add_argument("model", help="DH table, URDF, or example-robot-data:<path>")
+    lo.add_argument("--motion", required=True, metavar="CSV",
+                    help="t and one column per real joint (<joint> or q:<joint>) [rad or m]; "
+                         "optional qd:<joint>, qdd:<joint>")
+    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    lo.add_argument("--loads", metavar="YAML",
+                    help="external loads: a YAML file with 'loads:' as in a task file")
+    lo.add_argument("--smoothing", type=float, metavar="LAMBDA",
+                    help="without qd/qdd columns: smoothing [s^5] of the quintic smoothing "
+                         "spline (weight of the integral of the squared third derivative; "
+                         "default: chosen by generalised cross-validation; 0 interpolates)")
+    lo.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                    help="gravity [m/s^2] (default: the table's; URDF: 0 0 -9.81)")
+    lo.add_argument("-o", "--output", required=True,
+                    help="a .csv file (torques, loads and their split at the recorded times) "
+                         "or an output folder like fictload plan's")
+    lo.add_argument("--no-plots", action="store_true", help="folder output: skip the figures")
+    lo.add_argument("--view", action="store_true", help="folder output: also write view.html")
+    lo.add_argument("--verify", action="store_true",
+                    help="run fictload verify's independent checks on the motion")
+    lo.add_argument("--samples", type=int, default=41, help="verification samples (41)")
+    lo.set_defaults(func=cmd_loads)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

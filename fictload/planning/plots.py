@@ -1,13 +1,26 @@
-"""PNG figures of planning results (matplotlib, Agg backend).
+"""PNG figures of motions and their loads (matplotlib, Agg backend).
 
-Like the paper's Figs. 7–9, 11 and 16: motion snapshots, joint profiles, torques with
-their limits, constraint loads, and the end-effector path; plus the static feasibility
-margins of ``fictload check``.
+Like the paper's Figs. 7-9, 11 and 16: joint profiles, torques with their limits,
+constraint loads, and the motion (snapshots and end-effector path); plus the static
+feasibility margins of ``fictload check``. They read at 3 and at 21 joints:
+
+* many joints are split into panels by body part (the joint name without its last
+  ``_<suffix>``: ``spine1``, ``shoulder``, ``right_elbow``...), each with a few distinct
+  colours and its legend outside the axes; torques get one small panel per joint in a grid
+  that fits a page;
+* the motion is drawn in its plane when it is planar, else in 3-D, always with gravity up,
+  each snapshot from the base to the tool point and labelled with its time;
+* every axis has a unit; "dashed: limits" is only said where limits are drawn.
+
+Every function takes a :class:`~fictload.planning.planner.PlanResult` or a recorded
+motion's :class:`~fictload.planning.recorded.MotionLoads`.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -16,122 +29,287 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pinocchio as pin
 
-from .planner import PlanResult, effort_limits
+from .planner import effort_limits
+
+PANEL_JOINTS = 8
+"""Up to this many joints share one panel; more are split by body part."""
 
 
 def _save(fig, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
     return path
 
 
-def chain_points(result: PlanResult, q: np.ndarray) -> np.ndarray:
-    """World positions of the joint origins and the end effector, (N, m, 3)."""
+def _unit(robot, index: int, kind: str) -> str:
+    prismatic = robot.model.joints[int(index) + 1].shortname().endswith(("PX", "PY", "PZ",
+                                                                     "PrismaticUnaligned"))
+    return {("q", False): "rad", ("q", True): "m", ("tau", False): "N m",
+            ("tau", True): "N"}[(kind, prismatic)]
+
+
+def _span(result: Any) -> tuple[float, float]:
+    """First and last time of a result [s]."""
+    if hasattr(result, "task"):
+        return 0.0, float(result.task.duration)
+    return float(result.times[0]), float(result.times[-1])
+
+
+def _limits(result: Any) -> np.ndarray:
+    if hasattr(result, "task"):
+        return effort_limits(result.task, result.robot)
+    return np.asarray(result.robot.effort, dtype=float)
+
+
+def _end_effector(result: Any) -> tuple[str, tuple[float, ...]] | None:
+    task = getattr(result, "task", None)
+    if task is not None:
+        return None if task.end_effector is None else (task.end_effector, task.point)
+    return result.end_effector
+
+
+def _path(result: Any, times: np.ndarray) -> np.ndarray | None:
+    task = getattr(result, "task", None)
+    if task is None or task.path is None:
+        return None
+    return task.path.at(times / task.duration)
+
+
+def body_parts(names: list[str]) -> dict[str, list[int]]:
+    """Joint indices grouped by body part (name without its last ``_suffix``), in order.
+
+    Up to :data:`PANEL_JOINTS` joints, or names without parts, form one group ``""``.
+    """
+    if len(names) <= PANEL_JOINTS:
+        return {"": list(range(len(names)))}
+    groups: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        groups.setdefault(name.rsplit("_", 1)[0] if "_" in name else name, []).append(i)
+    if len(groups) == len(names):  # no shared parts: chunks of PANEL_JOINTS
+        return {f"joints {k + 1}-{min(k + PANEL_JOINTS, len(names))}":
+                list(range(k, min(k + PANEL_JOINTS, len(names))))
+                for k in range(0, len(names), PANEL_JOINTS)}
+    return groups
+
+
+def _grid(n: int) -> tuple[int, int]:
+    """Rows and columns of a page-shaped grid of n panels."""
+    cols = 1 if n <= 3 else 2 if n <= 8 else 3 if n <= 15 else 4
+    return math.ceil(n / cols), cols
+
+
+def _panels(n: int, width: float, height: float, sharex: bool = True):
+    rows, cols = _grid(n)
+    fig, axes = plt.subplots(rows, cols, figsize=(width, height * rows + 0.8),
+                             sharex=sharex, squeeze=False, layout="constrained")
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, axes.flat[:n], axes
+
+
+def plot_joint_profiles(result: Any, times: np.ndarray, path: Path) -> Path:
+    """Joint values over time, one panel per body part, legends outside."""
     robot = result.robot
-    model, data = robot.model, robot.model.createData()
-    frames = [f"{n}_link" for n in robot.names if model.existFrame(f"{n}_link")]
-    if robot.table is None:
-        frames = [model.frames[i].name for i in range(len(model.frames))
-                  if model.frames[i].type == pin.FrameType.BODY]
-    ids = [model.getFrameId("base_link")] if model.existFrame("base_link") else []
-    ids += [model.getFrameId(f) for f in frames]
-    out = np.empty((len(q), len(ids), 3))
-    for k, qk in enumerate(q):
-        pin.framesForwardKinematics(model, data, qk)
-        out[k] = [data.oMf[i].translation for i in ids]
-    return out
-
-
-def _plane(points: np.ndarray) -> tuple[int, int]:
-    """The two world axes with the largest spread (a planar arm's plane)."""
-    spread = np.ptp(points.reshape(-1, 3), axis=0)
-    first, second = np.argsort(spread)[::-1][:2]
-    return int(min(first, second)), int(max(first, second))
-
-
-def plot_result(result: PlanResult, outdir: Path, times: np.ndarray) -> list[Path]:
-    """All figures of a result; returns the files written."""
-    outdir = Path(outdir)
-    robot, task = result.robot, result.task
-    real = robot.real_indices
+    real = list(robot.real_indices)
     names = [robot.names[i] for i in real]
-    q, _, _ = result.motion(times)
+    q = result.motion(times)[0]
+    groups = body_parts(names)
+    fig, panels, _ = _panels(len(groups), 11 if len(groups) > 1 else 8, 2.3)
+    for ax, (part, members) in zip(panels, groups.items(), strict=True):
+        colours = plt.cm.tab10(np.arange(len(members)) % 10)
+        units = set()
+        for colour, k in zip(colours, members, strict=True):
+            i = real[k]
+            unit = _unit(robot, i, "q")
+            units.add(unit)
+            ax.plot(times, q[:, i], color=colour, label=f"{names[k]} [{unit}]")
+        ax.set_ylabel(f"{part or 'joint value'} [{' or '.join(sorted(units))}]")
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle(f"Joint profiles ({len(names)} joints)")
+    return _save(fig, path)
+
+
+def plot_torques(result: Any, times: np.ndarray, path: Path) -> Path:
+    """Actuator torque of each real joint in its own panel, with its limits if any."""
+    robot = result.robot
+    real = list(robot.real_indices)
     tau = result.torques(times)
-    written = []
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    for i, name in zip(real, names, strict=True):
-        ax.plot(times, q[:, i], label=name)
-    ax.set(xlabel="time [s]", ylabel="joint value [rad or m]", title="Joint profiles")
-    ax.legend(ncol=3, fontsize=8)
-    ax.grid(alpha=0.3)
-    written.append(_save(fig, outdir / "joint_profiles.png"))
-
-    effort = effort_limits(task, robot)
-    fig, axes = plt.subplots(len(real), 1, figsize=(7, 1.8 * len(real) + 0.6), sharex=True,
-                             squeeze=False)
-    for ax, i, name in zip(axes[:, 0], real, names, strict=True):
+    effort = _limits(result)
+    limited = [i for i in real if np.isfinite(effort[i])]
+    fig, panels, _ = _panels(len(real), 11 if len(real) > 3 else 7, 1.7)
+    for ax, i in zip(panels, real, strict=True):
         ax.plot(times, tau[:, i], color="C0")
         if np.isfinite(effort[i]):
             for sign in (1, -1):
                 ax.axhline(sign * effort[i], color="C3", ls="--", lw=1)
-        ax.set_ylabel(f"{name} [N m]")
+        ax.set_title(robot.names[i], fontsize=9, loc="left")
+        ax.set_ylabel(f"[{_unit(robot, i, 'tau')}]", fontsize=8)
+        ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    axes[0, 0].set_title("Actuator torques (dashed: limits)")
-    axes[-1, 0].set_xlabel("time [s]")
-    written.append(_save(fig, outdir / "torques.png"))
+    for ax in list(panels)[-_grid(len(real))[1]:]:
+        ax.set_xlabel("time [s]", fontsize=8)
+        ax.xaxis.set_tick_params(labelbottom=True)
+    if not limited:
+        note = "no torque limits in this task"
+    elif len(limited) == len(real):
+        note = "dashed: limits"
+    else:
+        note = f"dashed: limits ({len(limited)} of {len(real)} joints limited)"
+    fig.suptitle(f"Actuator torques ({note})")
+    return _save(fig, path)
 
-    if robot.fictitious:
-        loads = result.constraint_loads(times)
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for joint, jl in loads.items():
-            for k, comp in enumerate(jl.components):
-                unit = "N" if comp.startswith("f") else "N m"
-                ax.plot(times, jl.values[:, k], label=f"{joint} {comp} [{unit}] ({jl.frame})")
-        ax.set(xlabel="time [s]", ylabel="constraint load", title="Joint constraint loads "
-               "(fictitious-joint forces)")
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        written.append(_save(fig, outdir / "constraint_loads.png"))
 
-    points = chain_points(result, q)
-    if task.path is not None:
-        fig, ax = plt.subplots(figsize=(6, 5))
-        i, j = _plane(points)
-        snaps = np.linspace(0, len(times) - 1, 9).astype(int)
-        for n, k in enumerate(snaps):
-            shade = 0.25 + 0.75 * n / (len(snaps) - 1)
-            ax.plot(points[k, :, i], points[k, :, j], "-o", color=(0.1, 0.3, shade), ms=3,
-                    lw=1.5, alpha=0.8)
-        tip = result_tip(result, q)
-        ax.plot(tip[:, i], tip[:, j], color="C1", lw=2, label="end effector")
-        path = task.path.at(times / task.duration)
-        ax.plot(path[:, i], path[:, j], "k--", lw=1, label="path")
-        ax.set(xlabel=f"{'xyz'[i]} [m]", ylabel=f"{'xyz'[j]} [m]", aspect="equal",
-               title="Motion snapshots and end-effector path")
-        ax.legend(fontsize=8)
+def plot_constraint_loads(result: Any, times: np.ndarray, path: Path) -> Path:
+    """Measured constraint-load components per joint: forces [N] and moments [N m] apart."""
+    loads = result.constraint_loads(times)
+    kinds = [(joint, kind) for joint, jl in loads.items() for kind in ("f", "m")
+             if any(c.startswith(kind) for c in jl.components)]
+    fig, panels, _ = _panels(len(kinds), 8 if len(kinds) <= 3 else 11, 2.6)
+    for ax, (joint, kind) in zip(panels, kinds, strict=True):
+        jl = loads[joint]
+        for k, comp in enumerate(jl.components):
+            if comp.startswith(kind):
+                ax.plot(times, jl.values[:, k], label=comp)
+        unit = "N" if kind == "f" else "N m"
+        ax.set(xlabel="time [s]", ylabel=f"{'force' if kind == 'f' else 'moment'} [{unit}]",
+               title=f"{joint} ({jl.frame} frame J)")
         ax.grid(alpha=0.3)
-        written.append(_save(fig, outdir / "motion.png"))
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle("Joint constraint loads (fictitious-joint forces)")
+    return _save(fig, path)
+
+
+def plot_result(result: Any, outdir: Path, times: np.ndarray) -> list[Path]:
+    """All figures of a result; returns the files written."""
+    outdir = Path(outdir)
+    written = [plot_joint_profiles(result, times, outdir / "joint_profiles.png"),
+               plot_torques(result, times, outdir / "torques.png")]
+    if result.robot.fictitious:
+        written.append(plot_constraint_loads(result, times, outdir / "constraint_loads.png"))
+    written.append(plot_motion(result, outdir / "motion.png"))
     return written
 
 
-def result_tip(result: PlanResult, q: np.ndarray) -> np.ndarray:
-    """End-effector point over time [m], (N, 3)."""
-    task, robot = result.task, result.robot
+def chain_points(result: Any, q: np.ndarray) -> np.ndarray:
+    """World positions of the joint origins and the tool point, (N, m, 3).
+
+    The chain runs from the base through every joint frame (in order, fictitious frames
+    included: they sit on the chain) to the end-effector point (a result without one ends
+    at the last link).
+    """
+    robot = result.robot
     model, data = robot.model, robot.model.createData()
-    fid = robot.frame_id(task.end_effector)
-    out = np.empty((len(q), 3))
-    for k, qk in enumerate(q):
+    tool = _end_effector(result)
+    fid = robot.frame_id(tool[0]) if tool else None
+    point = np.asarray(tool[1] if tool else (0.0, 0.0, 0.0), dtype=float)
+    base = model.getFrameId("base_link") if model.existFrame("base_link") else None
+    out = []
+    for qk in q:
         pin.framesForwardKinematics(model, data, qk)
-        out[k] = data.oMf[fid].act(np.asarray(task.point, dtype=float))
-    return out
+        pts = [data.oMf[base].translation] if base is not None else [np.zeros(3)]
+        pts += [data.oMi[j].translation for j in range(1, model.njoints)]
+        pts.append(data.oMf[fid].act(point) if fid is not None else data.oMi[-1].translation)
+        out.append(_drop_repeats(np.array(pts)))
+    width = max(len(p) for p in out)
+    return np.array([np.vstack([p, np.repeat(p[-1:], width - len(p), axis=0)]) for p in out])
 
 
-def plot_feasibility(result: PlanResult, path: Path) -> Path:
+def _drop_repeats(points: np.ndarray) -> np.ndarray:
+    keep = [0] + [k for k in range(1, len(points))
+                  if np.linalg.norm(points[k] - points[k - 1]) > 1e-9]
+    return points[keep]
+
+
+def _up_axes(gravity: np.ndarray) -> tuple[np.ndarray, int]:
+    """World axis order (horizontal, horizontal, up) and the up axis index, from gravity."""
+    up = int(np.argmax(np.abs(gravity))) if np.any(gravity) else 2
+    return np.array([a for a in range(3) if a != up] + [up]), up
+
+
+def plot_motion(result: Any, path: Path, snapshots: int | None = None) -> Path:
+    """Snapshots of the chain (base to tool point) with their times, the end-effector trace
+    and the path: in the plane of the motion if it is planar, else in 3-D; gravity up."""
+    t0, t1 = _span(result)
+    times = np.linspace(t0, t1, 101)
+    q = result.motion(times)[0]
+    points = chain_points(result, q)
+    gravity = np.asarray(result.robot.model.gravity.linear)
+    order, up = _up_axes(gravity)
+    sign = -np.sign(gravity[up]) if np.any(gravity) else 1.0
+    flat = points.reshape(-1, 3)
+    spread = np.ptp(flat, axis=0)
+    planar_axis = [a for a in order[:2] if spread[a] < 1e-6 * max(spread.max(), 1e-9)]
+    snapshots = snapshots or (9 if planar_axis else 6)
+    snaps = np.linspace(0, len(times) - 1, snapshots).round().astype(int)
+    colours = plt.cm.viridis(np.linspace(0.05, 0.9, snapshots))
+    tip = points[:, -1]
+    plan = _path(result, times)
+    # Time labels go on the chain point that moves most between snapshots (the tips of a
+    # path-following motion bunch up where the timing law is slow).
+    label = int(np.argmax(points[snaps].var(axis=0).sum(axis=1)))
+    names = "xyz"
+    if planar_axis:
+        horizontal = next(a for a in order[:2] if a != planar_axis[0])
+        fig, ax = plt.subplots(figsize=(7.5, 6), layout="constrained")
+
+        def xy(p):
+            return p[..., horizontal], sign * p[..., up]
+
+        for colour, k in zip(colours, snaps, strict=True):
+            ax.plot(*xy(points[k]), "-o", color=colour, ms=3, lw=1.8)
+            ax.annotate(f"{times[k] - t0:.2f} s", xy(points[k, label]), fontsize=7,
+                        color=colour, textcoords="offset points", xytext=(4, 4))
+        ax.plot(*xy(tip), color="C1", lw=2, label="end effector")
+        if plan is not None:
+            ax.plot(*xy(plan), "k--", lw=1, label="path")
+        ax.plot(*xy(points[0, 0]), "ks", ms=7, label="base")
+        ax.set(xlabel=f"{names[horizontal]} [m]",
+               ylabel=f"{'' if sign > 0 else '-'}{names[up]} (up) [m]", aspect="equal")
+    else:
+        fig = plt.figure(figsize=(7.5, 7), layout="constrained")
+        ax = fig.add_subplot(projection="3d")
+        a, b = order[0], order[1]
+
+        def xyz(p):
+            return p[..., a], p[..., b], sign * p[..., up]
+
+        for colour, k in zip(colours, snaps, strict=True):
+            ax.plot(*xyz(points[k]), "-o", color=colour, ms=2, lw=1.5)
+            ax.text(*xyz(points[k, label]), f" {times[k] - t0:.2f} s", fontsize=7,
+                    color=colour)
+        ax.plot(*xyz(tip), color="C1", lw=2, label="end effector")
+        if plan is not None:
+            ax.plot(*xyz(plan), "k--", lw=1, label="path")
+        ax.plot(*xyz(points[0, 0]), "ks", ms=6, label="base")
+        ax.set(xlabel=f"{names[a]} [m]", ylabel=f"{names[b]} [m]",
+               zlabel=f"{'' if sign > 0 else '-'}{names[up]} (up) [m]")
+        box = np.ptp(np.column_stack(xyz(flat)), axis=0)
+        ax.set_box_aspect(np.maximum(box, 0.05 * box.max()))
+        ax.locator_params(nbins=4)
+        ax.view_init(elev=18, azim=_side_azimuth(flat[:, [a, b]], tip[:, [a, b]]))
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    ax.set_title(f"Motion: {snapshots} snapshots, base to tool point (times from start)")
+    if planar_axis:
+        ax.grid(alpha=0.3)
+    return _save(fig, Path(path))
+
+
+def _side_azimuth(horizontal: np.ndarray, tip: np.ndarray) -> float:
+    """Camera azimuth [deg] across the motion's main horizontal direction, from the side
+    the tool is on, turned 25 deg to show depth."""
+    spread = horizontal - horizontal.mean(axis=0)
+    minor = np.linalg.svd(spread, full_matrices=False)[2][-1]
+    if minor @ (tip.mean(axis=0) - horizontal[0]) < 0:
+        minor = -minor
+    return float(np.degrees(np.arctan2(minor[1], minor[0]))) + 25.0
+
+
+def plot_feasibility(result: Any, path: Path) -> Path:
     """Best static torque-limit margin along the path."""
     d = result.diagnosis
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
     ax.plot(d.times, 100 * d.margins, "-o", ms=3)
     ax.axhline(0, color="C3", ls="--", lw=1)
     k = d.worst
@@ -143,14 +321,14 @@ def plot_feasibility(result: PlanResult, path: Path) -> Path:
     return _save(fig, Path(path))
 
 
-def plot_constraint_component(result: PlanResult, joint: str, component: str,
-                              path: Path) -> Path:
+def plot_constraint_component(result: Any, joint: str, component: str, path: Path) -> Path:
     """One constraint-load component over time (like the paper's Fig. 16)."""
-    t = np.linspace(0.0, result.task.duration, 201)
+    t0, t1 = _span(result)
+    t = np.linspace(t0, t1, 201)
     loads = result.constraint_loads(t)[joint]
     k = loads.components.index(component)
     unit = "N" if component.startswith("f") else "N m"
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(figsize=(7, 3.5), layout="constrained")
     ax.plot(t, loads.values[:, k])
     ax.set(xlabel="time [s]", ylabel=f"{joint} {component} [{unit}]",
            title=f"Constraint load {component} at {joint} ({loads.frame} frame)")
@@ -158,20 +336,28 @@ def plot_constraint_component(result: PlanResult, joint: str, component: str,
     return _save(fig, Path(path))
 
 
-def plot_stick_figure(result: PlanResult, path: Path, snapshots: int = 6) -> Path:
-    """3-D posture sequence: the chain's joint origins at a few instants."""
-    t = np.linspace(0.0, result.task.duration, snapshots)
-    points = chain_points(result, result.motion(t)[0])
-    fig = plt.figure(figsize=(6, 6))
-    ax = fig.add_subplot(projection="3d")
-    for n in range(snapshots):
-        shade = 0.2 + 0.8 * n / max(snapshots - 1, 1)
-        p = points[n]
-        ax.plot(p[:, 0], p[:, 2], p[:, 1], "-o", ms=2, color=(0.1, 0.3, shade),
-                label=f"t = {t[n]:.2f} s")
-    if result.task.path is not None:
-        line = result.task.path.at(np.linspace(0, 1, 50))
-        ax.plot(line[:, 0], line[:, 2], line[:, 1], "k--", lw=1, label="path")
-    ax.set(xlabel="x [m]", ylabel="z [m]", zlabel="y (up) [m]", title="Posture sequence")
-    ax.legend(fontsize=7)
+def plot_stick_figure(result: Any, path: Path, snapshots: int = 6) -> Path:
+    """Posture sequence (the motion figure with fewer snapshots)."""
+    return plot_motion(result, path, snapshots=snapshots)
+
+
+def plot_load_comparison(times: np.ndarray, reference: Any, estimate: Any, path: Path,
+                         labels: tuple[str, str] = ("planned", "from the recording")) -> Path:
+    """Measured components of two :class:`JointLoads` of one joint over the same times
+    (e.g. the planned loads and those recovered from a noisy recording)."""
+    kinds = [k for k in ("f", "m") if any(c.startswith(k) for c in reference.components)]
+    fig, panels, _ = _panels(len(kinds), 8, 2.8)
+    for ax, kind in zip(panels, kinds, strict=True):
+        for k, comp in enumerate(reference.components):
+            if comp.startswith(kind):
+                line, = ax.plot(times, reference.values[:, k], lw=2.5, alpha=0.45,
+                                label=f"{comp} {labels[0]}")
+                ax.plot(times, estimate.values[:, k], color=line.get_color(), lw=1,
+                        label=f"{comp} {labels[1]}")
+        unit = "N" if kind == "f" else "N m"
+        ax.set(xlabel="time [s]", ylabel=f"{'force' if kind == 'f' else 'moment'} [{unit}]",
+               title=f"{reference.joint} ({reference.frame} frame J)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    fig.suptitle("Constraint loads: planned vs. recovered from the noisy recording")
     return _save(fig, Path(path))

@@ -1,0 +1,122 @@
+"""Open a view in headless Chromium: console errors and screenshots at chosen times.
+
+Uses Playwright for Python driving the system's Chromium (Debian package ``chromium``);
+Playwright's own browser download is never used. The flags keep a root, offline, GPU-less
+machine quiet (no sandbox, no network services, a fresh profile).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..exceptions import UsageError
+
+CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+                  "--no-first-run", "--disable-background-networking",
+                  "--disable-component-update", "--disable-sync",
+                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader")
+"""Chromium flags: headless, root-safe, offline; WebGL through the SwiftShader software
+renderer (there is no GPU)."""
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium executable (``$FICTLOAD_CHROMIUM``, then the usual names)."""
+    env = os.environ.get("FICTLOAD_CHROMIUM")
+    if env:
+        return env if Path(env).exists() else None
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return None
+
+
+def missing_browser() -> str | None:
+    """Why the browser checks cannot run here, or ``None`` if they can."""
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "Playwright for Python is not installed (pip install fictload[test])"
+    if find_chromium() is None:
+        return "no Chromium executable (apt-get install chromium, or set FICTLOAD_CHROMIUM)"
+    return None
+
+
+@dataclass(frozen=True)
+class Shot:
+    """One screenshot: at animation time ``time`` [s] with some groups hidden.
+
+    Attributes:
+        name: File name stem.
+        time: Animation time [s] (the animation is paused there).
+        hidden: Groups to hide (``robot``, ``arrows``, ``path_tube``, ``tip_trace``).
+    """
+
+    name: str
+    time: float
+    hidden: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class BrowserRun:
+    """What the browser saw.
+
+    Attributes:
+        errors: Console errors and uncaught page errors, in order.
+        screenshots: PNG file per shot name.
+        played: Animation time [s] reached after pressing play for a moment.
+    """
+
+    errors: list[str]
+    screenshots: dict[str, Path]
+    played: float
+
+
+GROUPS = ("robot", "arrows", "path_tube", "tip_trace")
+
+
+def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
+            size: tuple[int, int] = (1000, 700)) -> BrowserRun:
+    """Open ``html`` in headless Chromium, play it briefly, then take each shot.
+
+    Raises:
+        UsageError: No browser (see :func:`missing_browser`).
+    """
+    reason = missing_browser()
+    if reason:
+        raise UsageError(f"cannot open {html} in a browser: {reason}")
+    from playwright.sync_api import sync_playwright
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    errors: list[str] = []
+    files: dict[str, Path] = {}
+    with tempfile.TemporaryDirectory(prefix="fictload-chromium-") as profile, \
+            sync_playwright() as pw:
+        browser = pw.chromium.launch_persistent_context(
+            profile, executable_path=find_chromium(), headless=True,
+            args=list(CHROMIUM_FLAGS), viewport={"width": size[0], "height": size[1]})
+        try:
+            page = browser.new_page()
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+            page.on("pageerror", lambda exc: errors.append(f"page error: {exc}"))
+            page.goto(Path(html).resolve().as_uri())
+            page.wait_for_function("window.fictloadView !== undefined", timeout=60000)
+            page.evaluate("window.fictloadView.play()")
+            page.wait_for_timeout(600)
+            played = float(page.evaluate("window.fictloadView.time()"))
+            for shot in shots:
+                for group in GROUPS:
+                    page.evaluate(f"window.fictloadView.setVisible('{group}', "
+                                  f"{'false' if group in shot.hidden else 'true'})")
+                page.evaluate(f"window.fictloadView.seek({float(shot.time)})")
+                page.wait_for_timeout(250)
+                files[shot.name] = outdir / f"{shot.name}.png"
+                page.screenshot(path=str(files[shot.name]))
+        finally:
+            browser.close()
+    return BrowserRun(errors=errors, screenshots=files, played=played)

@@ -1,0 +1,99 @@
+"""Regenerate the README's figures in ``scripts/figures/`` (and the 3-D view screenshots).
+
+Plans the README's tasks with the committed code, writes each result's figures, the
+headless-Chromium screenshots of its 3-D view (fictload.view.browser, as the view test
+does), and the recorded-motion comparison. The human tasks take minutes; ``--skip-human``
+leaves their figures as they are.
+
+Usage: .venv/bin/python scripts/make_figures.py [--skip-human]
+"""
+
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+import fictload
+from fictload.mechanics.constraints import ConstraintLoadSolver
+from fictload.mechanics.verify import embed
+from fictload.planning import plots
+from fictload.planning.bspline import BSplineBasis
+from fictload.planning.outputs import write_outputs
+from fictload.planning.recorded import motion_loads, read_loads, read_motion
+from fictload.robot.fictitious import parse_request
+from fictload.robot.loading import load_models
+from fictload.view import write_view
+from fictload.view.browser import Shot, capture, missing_browser
+
+ROOT = Path(__file__).resolve().parent.parent
+FIGURES = ROOT / "scripts" / "figures"
+TASKS = ROOT / "fictload" / "tasks"
+MOTIONS = ROOT / "fictload" / "motions"
+
+# task file, figure prefix, figures of write_outputs to keep, view time [s] (None: no view)
+CASES = [
+    ("planar3r_pull_10kN_j1_8700_fict", "pull_10kN", ("motion", "torques", "constraint_loads"),
+     None),
+    ("planar3r_pull_1N_fict", "pull_1N", ("motion", "constraint_loads"), 1.0),
+    ("human_lever_pull_energy", "human_energy", ("torques", "joint_profiles"), 1.0),
+    ("human_lever_pull", "human_metabolic", (), None),
+]
+
+
+def say(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def figures_of(task_name: str, prefix: str, keep: tuple[str, ...], view_at) -> None:
+    say(f"== planning {task_name}")
+    result = fictload.plan(fictload.load_task(TASKS / f"{task_name}.yaml"), progress=None)
+    say(f"   {result.status}, cost {result.cost:.6g}, {result.iterations} iterations")
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp)
+        write_outputs(result, out)
+        for name in keep:
+            shutil.copy(out / f"{name}.png", FIGURES / f"{prefix}_{name}.png")
+        if prefix.startswith("human"):
+            plots.plot_stick_figure(result, FIGURES / f"{prefix}_posture.png")
+            plots.plot_constraint_component(result, "elbow_flex", "fy",
+                                            FIGURES / f"{prefix}_elbow_force.png")
+        if view_at is not None:
+            reason = missing_browser()
+            if reason:
+                say(f"   no view screenshot: {reason}")
+                return
+            html = write_view(out, out / "view.html")
+            run = capture(html, [Shot(f"view_{prefix}", view_at)], out)
+            if run.errors:
+                raise SystemExit(f"the view of {task_name} has console errors: {run.errors}")
+            shutil.copy(run.screenshots[f"view_{prefix}"], FIGURES / f"view_{prefix}.png")
+
+
+def recorded_figure() -> None:
+    """Planned loads of the 3R 1 N pull vs. those recovered from the bundled recording."""
+    import json
+
+    ref = json.loads((MOTIONS / "planar3r_pull_1N_plan.json").read_text())
+    extended, original = load_models(ROOT / "fictload" / "models" / "planar3r.yaml",
+                                     [parse_request("j3:fx,fy")])
+    loads = read_loads(MOTIONS / "planar3r_pull_1N_loads.yaml")
+    rec = read_motion(MOTIONS / "planar3r_pull_1N_recorded.csv", ref["joints"])
+    basis = BSplineBasis(degree=ref["degree"], n_control=ref["control_points"],
+                         duration=ref["duration"])
+    planned = [embed(extended, b @ np.array(ref["values"])) for b in basis.matrices(rec.times)]
+    reference = ConstraintLoadSolver(extended, loads).solve(*planned)["j3"]
+    estimate = motion_loads(extended, original, rec, loads).constraint_loads(rec.times)["j3"]
+    plots.plot_load_comparison(rec.times, reference, estimate,
+                               FIGURES / "recorded_pull_1N_loads.png")
+
+
+if __name__ == "__main__":
+    FIGURES.mkdir(exist_ok=True)
+    recorded_figure()
+    for case in CASES:
+        if "--skip-human" in sys.argv and case[1].startswith("human"):
+            continue
+        figures_of(*case)
+    say(f"wrote the figures in {FIGURES.relative_to(ROOT)}")
