@@ -145,20 +145,23 @@ def plot_torques(result: Any, times: np.ndarray, path: Path) -> Path:
             for sign in (1, -1):
                 ax.axhline(sign * effort[i], color="C3", ls="--", lw=1)
         ax.set_title(robot.names[i], fontsize=9, loc="left")
-        ax.set_ylabel(f"[{_unit(robot, i, 'tau')}]", fontsize=8)
+        ax.set_ylabel(f"torque [{_unit(robot, i, 'tau')}]", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
     for ax in list(panels)[-_grid(len(real))[1]:]:
         ax.set_xlabel("time [s]", fontsize=8)
         ax.xaxis.set_tick_params(labelbottom=True)
-    if not limited:
-        note = "no torque limits in this task"
-    elif len(limited) == len(real):
-        note = "dashed: limits"
-    else:
-        note = f"dashed: limits ({len(limited)} of {len(real)} joints limited)"
-    fig.suptitle(f"Actuator torques ({note})")
+    fig.suptitle(f"Actuator torques ({limits_note(len(limited), len(real))})")
     return _save(fig, path)
+
+
+def limits_note(limited: int, joints: int) -> str:
+    """What a torque figure's title says about limits: only what it draws."""
+    if not limited:
+        return "no torque limits in this task"
+    if limited == joints:
+        return "dashed: limits"
+    return f"dashed: limits ({limited} of {joints} joints limited)"
 
 
 def plot_constraint_loads(result: Any, times: np.ndarray, path: Path) -> Path:

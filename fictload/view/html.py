@@ -244,7 +244,8 @@ body {{ margin: 0; font: 13px sans-serif; }}
 #fl-panel {{ position: absolute; left: 8px; top: 8px; background: rgba(255,255,255,0.88);
   padding: 6px 10px; border-radius: 4px; max-width: 46vw; }}
 #fl-panel table {{ border-collapse: collapse; }}
-#fl-panel td {{ padding: 0 6px; text-align: right; font-variant-numeric: tabular-nums; }}
+#fl-panel td {{ padding: 0 6px; text-align: right; font-variant-numeric: tabular-nums;
+  white-space: nowrap; }}
 #fl-slider {{ width: 260px; vertical-align: middle; }}
 </style></head>
 <body>
