@@ -145,7 +145,7 @@ def read_motion(path: str | Path, joints: tuple[str, ...] | list[str]) -> Record
 
 def read_loads(path: str | Path) -> tuple[ExternalLoad, ...]:
     """External loads from YAML: ``loads: [...]`` as in a task file, or the bare list."""
-    from ..robot.dh import read_structured_file
+    from ..files import read_structured_file
     from .task import _TaskReader
 
     path = Path(path)

@@ -8,7 +8,7 @@ rows automatically, as pure DH rows in the table's own convention.
 
 Construction. For a request at real joint i with components C on side s:
 
-* The reporting frame J (DESIGN.md) is ``F_{i-1} Rz(theta_i) Tz(d_i)`` in standard DH and
+* The reporting frame J (docs/conventions.md) is ``F_{i-1} Rz(theta_i) Tz(d_i)`` in standard DH and
   ``F_i`` in modified DH. Component ``fx`` is a prismatic row along x_J, ``mx`` a revolute
   row about the line through J's origin along x_J, and so on.
 * The group of joint i is the real row plus one row per component: real row first on the
@@ -36,14 +36,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..exceptions import ExtensionError
+from ..exceptions import ExtensionError, did_you_mean
 from .dh import (
     COMPONENTS,
     SIDES,
     Constraint,
     DHJoint,
     DHTable,
-    _did_you_mean,
     joint_motion,
     rot_x,
     rot_z,
@@ -103,7 +102,7 @@ def request_from_dict(data: object, where: str = "fictitious") -> FictitiousRequ
     if unknown:
         key = sorted(unknown)[0]
         raise ExtensionError(f"{where}: unknown key '{key}'"
-                             f"{_did_you_mean(key, ['at', 'components', 'frame'])}")
+                             f"{did_you_mean(key, ['at', 'components', 'frame'])}")
     comps = data.get("components") or ()
     if isinstance(comps, str):
         comps = [c.strip() for c in comps.split(",")]
@@ -117,7 +116,7 @@ def _check_words(request: FictitiousRequest) -> None:
         if comp not in COMPONENTS:
             raise ExtensionError(f"unknown component '{comp}' at joint {request.at}; expected "
                                  f"some of {', '.join(COMPONENTS)}"
-                                 f"{_did_you_mean(comp, COMPONENTS)}")
+                                 f"{did_you_mean(comp, COMPONENTS)}")
     if len(set(request.components)) != len(request.components):
         dup = next(c for c in request.components if request.components.count(c) > 1)
         raise ExtensionError(f"component '{dup}' requested twice at joint {request.at}")
@@ -241,6 +240,13 @@ def reporting_offset(convention: str, joint: DHJoint) -> np.ndarray:
     if convention == "standard":
         return rot_z(theta) @ trans(z=d)
     return row_transform(convention, theta, d, a, alpha)
+
+
+def site_parent_link(table: DHTable, joint_name: str) -> str:
+    """URDF link on the parent side of real joint ``joint_name``'s group (J is fixed to it
+    at q = 0): ``base_link`` for the first joint."""
+    start = table.group_owner().index(joint_name)  # first row of the joint's group
+    return "base_link" if start == 0 else table.link_name(start - 1)
 
 
 def _axis_of(component: str) -> str:
