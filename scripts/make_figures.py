@@ -2,10 +2,12 @@
 
 Plans the README's tasks with the committed code, writes each result's figures, the
 headless-Chromium screenshots of its 3-D view (fictload.view.browser, as the view test
-does), and the recorded-motion comparison. The human tasks take minutes; ``--skip-human``
-leaves their figures as they are.
+does), and the recorded-motion comparison. The human figures come from the same run as the
+README's human tables (fictload.paper.reproduce_human, 1000 SLSQP iterations as in
+``./scripts/demo``; tens of minutes); ``--skip-human`` leaves them as they are,
+``--human-iterations N`` changes the iteration limit.
 
-Usage: .venv/bin/python scripts/make_figures.py [--skip-human]
+Usage: .venv/bin/python scripts/make_figures.py [--skip-human] [--human-iterations N]
 """
 
 import shutil
@@ -18,6 +20,7 @@ import numpy as np
 import fictload
 from fictload.mechanics.constraints import ConstraintLoadSolver
 from fictload.mechanics.verify import embed
+from fictload.paper import reproduce_human
 from fictload.planning import plots
 from fictload.planning.bspline import BSplineBasis
 from fictload.planning.outputs import write_outputs
@@ -37,8 +40,6 @@ CASES = [
     ("planar3r_pull_10kN_j1_8700_fict", "pull_10kN", ("motion", "torques", "constraint_loads"),
      None),
     ("planar3r_pull_1N_fict", "pull_1N", ("motion", "constraint_loads"), 1.0),
-    ("human_lever_pull_energy", "human_energy", ("torques", "joint_profiles"), 1.0),
-    ("human_lever_pull", "human_metabolic", (), None),
 ]
 
 
@@ -51,24 +52,39 @@ def figures_of(task_name: str, prefix: str, keep: tuple[str, ...], view_at) -> N
     result = fictload.plan(fictload.load_task(TASKS / f"{task_name}.yaml"), progress=None)
     say(f"   {result.status}, cost {result.cost:.6g}, {result.iterations} iterations")
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp)
-        write_outputs(result, out)
-        for name in keep:
-            shutil.copy(out / f"{name}.png", FIGURES / f"{prefix}_{name}.png")
-        if prefix.startswith("human"):
-            plots.plot_stick_figure(result, FIGURES / f"{prefix}_posture.png")
-            plots.plot_constraint_component(result, "elbow_flex", "fy",
-                                            FIGURES / f"{prefix}_elbow_force.png")
-        if view_at is not None:
-            reason = missing_browser()
-            if reason:
-                say(f"   no view screenshot: {reason}")
-                return
-            html = write_view(out, out / "view.html")
-            run = capture(html, [Shot(f"view_{prefix}", view_at)], out)
-            if run.errors:
-                raise SystemExit(f"the view of {task_name} has console errors: {run.errors}")
-            shutil.copy(run.screenshots[f"view_{prefix}"], FIGURES / f"view_{prefix}.png")
+        write_outputs(result, Path(tmp))
+        copy_figures(Path(tmp), prefix, keep, view_at)
+
+
+def copy_figures(folder: Path, prefix: str, keep: tuple[str, ...], view_at) -> None:
+    """Copy a result folder's figures and screenshot its 3-D view at ``view_at`` [s]."""
+    for name in keep:
+        shutil.copy(folder / f"{name}.png", FIGURES / f"{prefix}_{name}.png")
+    if view_at is None:
+        return
+    reason = missing_browser()
+    if reason:
+        say(f"   no view screenshot: {reason}")
+        return
+    html = write_view(folder, folder / "view.html")
+    run = capture(html, [Shot(f"view_{prefix}", view_at)], folder)
+    if run.errors:
+        raise SystemExit(f"the view of {folder} has console errors: {run.errors}")
+    shutil.copy(run.screenshots[f"view_{prefix}"], FIGURES / f"view_{prefix}.png")
+
+
+def human_figures(iterations: int) -> None:
+    """The lever pull, metabolic and energy cost, as the README's human section reports it."""
+    say(f"== planning the human lever pull (2 costs, up to {iterations} iterations each)")
+    with tempfile.TemporaryDirectory() as tmp:
+        run = reproduce_human(tmp, max_iter=iterations, progress=say)
+        for case, prefix in zip(run.cases, ("human_metabolic", "human_energy"), strict=True):
+            say(f"   {case.name}: {case.result.status}, cost {case.result.cost:.6g}")
+            shutil.copy(case.folder / "elbow_force_along_forearm.png",
+                        FIGURES / f"{prefix}_elbow_force.png")
+            if prefix == "human_energy":
+                shutil.copy(case.folder / "posture.png", FIGURES / f"{prefix}_posture.png")
+                copy_figures(case.folder, prefix, ("torques", "joint_profiles"), 1.0)
 
 
 def recorded_figure() -> None:
@@ -92,8 +108,11 @@ def recorded_figure() -> None:
 if __name__ == "__main__":
     FIGURES.mkdir(exist_ok=True)
     recorded_figure()
+    args = sys.argv[1:]
     for case in CASES:
-        if "--skip-human" in sys.argv and case[1].startswith("human"):
-            continue
         figures_of(*case)
+    if "--skip-human" not in args:
+        iterations = (int(args[args.index("--human-iterations") + 1])
+                      if "--human-iterations" in args else 1000)
+        human_figures(iterations)
     say(f"wrote the figures in {FIGURES.relative_to(ROOT)}")

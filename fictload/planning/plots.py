@@ -175,13 +175,18 @@ def plot_constraint_loads(result: Any, times: np.ndarray, path: Path) -> Path:
         for k, comp in enumerate(jl.components):
             if comp.startswith(kind):
                 ax.plot(times, jl.values[:, k], label=comp)
-        unit = "N" if kind == "f" else "N m"
-        ax.set(xlabel="time [s]", ylabel=f"{'force' if kind == 'f' else 'moment'} [{unit}]",
-               title=f"{joint} ({jl.frame} frame J)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        _load_axes(ax, jl, kind)
     fig.suptitle("Joint constraint loads (fictitious-joint forces)")
     return _save(fig, path)
+
+
+def _load_axes(ax, loads: Any, kind: str) -> None:
+    """Labels of a constraint-load panel: forces (``kind`` "f") [N] or moments [N m]."""
+    unit = "N" if kind == "f" else "N m"
+    ax.set(xlabel="time [s]", ylabel=f"{'force' if kind == 'f' else 'moment'} [{unit}]",
+           title=f"{loads.joint} ({loads.frame} frame J)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
 
 
 def plot_result(result: Any, outdir: Path, times: np.ndarray) -> list[Path]:
@@ -357,10 +362,6 @@ def plot_load_comparison(times: np.ndarray, reference: Any, estimate: Any, path:
                                 label=f"{comp} {labels[0]}")
                 ax.plot(times, estimate.values[:, k], color=line.get_color(), lw=1,
                         label=f"{comp} {labels[1]}")
-        unit = "N" if kind == "f" else "N m"
-        ax.set(xlabel="time [s]", ylabel=f"{'force' if kind == 'f' else 'moment'} [{unit}]",
-               title=f"{reference.joint} ({reference.frame} frame J)")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        _load_axes(ax, reference, kind)
     fig.suptitle("Constraint loads: planned vs. recovered from the noisy recording")
     return _save(fig, Path(path))
