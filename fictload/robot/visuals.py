@@ -10,7 +10,9 @@ Visuals only: masses, inertias and collisions are untouched. The rule is one for
   thin, and a massless link is a thin rod;
 * **real revolute joints** are cylinders along their axis, or spheres where several joint
   axes meet in one point (a spine level, a shoulder: a ball joint drawn as such); real
-  prismatic joints are boxes along their axis. Fictitious rows get no joint marker.
+  prismatic joints are boxes along their axis; their size is 1.3 times the thinner link
+  they join, at most 1.3 :data:`JOINT_RADIUS` of the reach. Fictitious rows get no joint
+  marker.
 
 Each visual lives on the link whose frame it is fixed in: in standard DH both legs of row i
 are fixed in the helper link ``<joint>_axis`` (frame ``F_{i-1} Rz(theta + q) Tz(d)``); in
@@ -32,6 +34,9 @@ MIN_RADIUS = 0.01
 
 MAX_RADIUS = 0.1
 """Largest link radius, as a fraction of the chain's reach."""
+
+JOINT_RADIUS = 0.03
+"""Joint markers are at most 1.3 times this fraction of the chain's reach in radius."""
 
 LINK_RGBA = (0.62, 0.68, 0.78, 1.0)
 JOINT_RGBA = (0.93, 0.55, 0.16, 1.0)
@@ -132,7 +137,9 @@ def table_visuals(table: DHTable) -> dict[str, list[yourdfpy.Visual]]:
     for row, joint in enumerate(table.joints):
         if joint.constraint is not None:
             continue
-        size = 1.3 * min(_touching(table, radii, row))
+        # Slightly wider than the thinner segment it joins, but never a ball wider than a
+        # limb (inside a trunk the spine's joints stay hidden, as a real spine's do).
+        size = 1.3 * min(*_touching(table, radii, row), JOINT_RADIUS * scale)
         shared = any(np.linalg.norm(origins[row] - origins[k]) < _EPS
                      for k in (row - 1, row + 1) if 0 <= k < len(table.joints)
                      and table.joints[k].constraint is None)

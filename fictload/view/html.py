@@ -241,7 +241,7 @@ _TEMPLATE = """<!DOCTYPE html>
 <style>
 body {{ margin: 0; font: 13px sans-serif; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
-#fl-panel {{ position: absolute; left: 8px; top: 8px; background: rgba(255,255,255,0.88);
+#fl-panel {{ position: absolute; left: 8px; bottom: 8px; background: rgba(255,255,255,0.88);
   padding: 6px 10px; border-radius: 4px; max-width: 46vw; }}
 #fl-panel table {{ border-collapse: collapse; }}
 #fl-panel td {{ padding: 0 6px; text-align: right; font-variant-numeric: tabular-nums;
