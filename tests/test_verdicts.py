@@ -11,7 +11,8 @@ import pytest
 from fictload import load_task, plan, planar_chain
 from fictload.cli import main
 from fictload.planning.feasibility import phase1
-from fictload.planning.planner import analyse, effort_limits, initial_guess
+from fictload.planning.guess import initial_guess
+from fictload.planning.planner import analyse, effort_limits
 from fictload.planning.task import task_models
 from fictload.planning.transcription import Transcription
 from fictload.robot.dh_io import dump_table

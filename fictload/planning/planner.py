@@ -307,10 +307,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
             progress("the static screen flags the task; trying the dynamic problem")
         # From the initial guess or the screen's best postures, whichever violates less
         # (a spline through the postures strays off the path where they switch branch).
-        starts = [x0, _screen_start(diagnosis, transcription)]
-        start = min(starts, key=lambda x: max(v["max"] for v in
-                                             measure_violations(transcription, x).values()))
-        certificate = phase1(transcription, start, tolerance, progress=progress)
+        candidates = [x0, _screen_start(diagnosis, transcription)]
+        first = min(candidates, key=lambda x: max(
+            v["max"] for v in measure_violations(transcription, x).values()))
+        certificate = phase1(transcription, first, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
                                setup=setup, started=started, start=start)
