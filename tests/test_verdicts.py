@@ -185,10 +185,16 @@ def test_phase1_of_a_feasible_task_finds_a_feasible_motion():
     assert np.maximum(c - upper, lower - c).max() <= 1e-5
 
 
+# A fixed guess far off the path (no multi-start) and one iteration: no solver meets the
+# KKT conditions and the path from there in one step.
+FAR_GUESS = {"start": (0.0, 0.5, 0.5), "end": (1.0, 0.5, 0.5)}
+
+
 @pytest.mark.parametrize("solver", ["sqp", "slsqp"])
 def test_a_capped_solve_is_iteration_limit_not_a_verdict(solver):
-    task = load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(samples=21)
-    task = task.with_changes(solver=task.solver.__class__(max_iter=2))
+    task = load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(samples=21,
+                                                                   initial_guess=FAR_GUESS)
+    task = task.with_changes(solver=task.solver.__class__(max_iter=1))
     result = plan(task, solver=solver)
     assert result.status == "iteration_limit", result.message
     assert "max_iter" in result.message or "Iteration limit" in result.message
@@ -198,9 +204,9 @@ def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
     capped = tmp_path / "capped.yaml"
     text = (TASKS / "planar3r_pull_1N.yaml").read_text().replace(
         "../models/planar3r.yaml", str(TASKS.parent / "models" / "planar3r.yaml"))
-    capped.write_text(text + "samples: 21\nsolver: {max_iter: 2}\n"
-                      if "samples" not in text else
-                      text.replace("samples: 41", "samples: 21") + "solver: {max_iter: 2}\n")
+    capped.write_text(text.replace("samples: 41", "samples: 21").replace(
+        "initial_guess: auto", "initial_guess: {start: [0.0, 0.5, 0.5], end: [1.0, 0.5, 0.5]}")
+        + "solver: {max_iter: 1}\n")
     assert main(["plan", str(capped), "-o", str(tmp_path / "capped"), "-q",
                  "--no-plots"]) == 3
     summary = json.loads((tmp_path / "capped" / "summary.json").read_text())
