@@ -20,9 +20,10 @@ limits, because one seed alone lands in whichever local optimum its basin holds 
     Control points handed to :func:`~fictload.planning.planner.plan` (e.g. the plan of
     a tighter task).
 
-Each seed gets a short solve (a twentieth of the iteration cap, at least 5); the best of them
-(feasible first, then cheapest) is where the full solve starts. Postures are followed
-along the path by continuation (each sample starts from the previous one).
+Each seed gets a short solve (a twentieth of the iteration cap, at least 5, at most half of
+it); the best of them (feasible first, then cheapest) is where the full solve starts.
+Postures are followed along the path by continuation (each sample starts from the previous
+one).
 """
 
 from __future__ import annotations
@@ -145,8 +146,10 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
 
 
 def short_iterations(task: Task) -> int:
-    """Iterations of a seed's short solve: a twentieth of the task's cap, at least 5."""
-    return max(5, task.solver.max_iter // 20)
+    """Iterations of a seed's short solve: a twentieth of the task's cap, at least 5, but
+    never more than half the cap (a tiny cap stays a cap)."""
+    cap = task.solver.max_iter
+    return min(max(5, cap // 20), max(1, cap // 2))
 
 
 def _rank(outcome: SeedOutcome) -> tuple[bool, float]:

@@ -308,9 +308,9 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         # From the initial guess or the screen's best postures, whichever violates less
         # (a spline through the postures strays off the path where they switch branch).
         starts = [x0, _screen_start(diagnosis, transcription)]
-        start = min(starts, key=lambda x: max(v["max"] for v in
+        least = min(starts, key=lambda x: max(v["max"] for v in
                                              measure_violations(transcription, x).values()))
-        certificate = phase1(transcription, start, tolerance, progress=progress)
+        certificate = phase1(transcription, least, tolerance, progress=progress)
         if certificate.certified:
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
                                setup=setup, started=started, start=start)
