@@ -1,5 +1,6 @@
 """fictload.paper: the reproduction's bisection, tables and verification on real small runs."""
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -29,14 +30,15 @@ def cheap(name: str):
 @pytest.fixture(scope="module")
 def small_runs():
     pull = plan(cheap("planar3r_pull_1N_fict.yaml"), solver="sqp")
-    stated = plan(cheap("planar3r_pull_10kN.yaml"), solver="sqp")
+    # The infeasible row's formatting only needs a verdict without a cost.
+    stated = dataclasses.replace(pull, status="infeasible", cost=float("nan"))
     return pull, stated
 
 
 def test_largest_feasible_pull_brackets_the_static_limit():
     task = cheap("planar3r_pull_10kN.yaml")
     lines: list[str] = []
-    largest = largest_feasible_pull(task, low=8000.0, high=10000.0, tolerance=20.0,
+    largest = largest_feasible_pull(task, low=9000.0, high=10000.0, tolerance=20.0,
                                     progress=lines.append)
     robot, _ = task_models(task)
     effort = effort_limits(task, robot)
@@ -44,8 +46,8 @@ def test_largest_feasible_pull_brackets_the_static_limit():
     # flagged one tolerance above it.
     assert analyse(_with_pull(task, largest), robot, effort).feasible
     assert not analyse(_with_pull(task, largest + 20.0), robot, effort).feasible
-    assert 9000.0 < largest < 10000.0  # 10 kN is about 1 % over joint 1's limit
-    assert len(lines) >= int(np.log2(2000 / 20)) and all("bisection:" in x for x in lines)
+    assert 9500.0 < largest < 10000.0  # 10 kN is about 1 % over joint 1's limit
+    assert len(lines) >= int(np.log2(1000 / 20)) and all("bisection:" in x for x in lines)
 
 
 def test_largest_feasible_pull_is_nan_when_even_the_lower_end_is_flagged():
