@@ -298,24 +298,24 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         diagnosis = analyse(task, robot, effort, progress)
         if progress:
             progress(diagnosis.message())
-    start = starting_point(task, robot, effort, transcription, name, seeds, progress)
-    x0 = start.x
     certificate = None
-    setup = time.perf_counter() - started
     if diagnosis is not None and not diagnosis.feasible:
         if progress:
             progress("the static screen flags the task; trying the dynamic problem")
-        # From the initial guess or the screen's best postures, whichever violates less
-        # (a spline through the postures strays off the path where they switch branch).
-        starts = [x0, _screen_start(diagnosis, transcription)]
-        least = min(starts, key=lambda x: max(v["max"] for v in
-                                             measure_violations(transcription, x).values()))
-        certificate = phase1(transcription, least, tolerance, progress=progress)
+        # From the screen's best postures, before any multi-start: a certified task needs
+        # no initial guess (10 kN as stated: 80 phase-1 iterations from there, 106-120
+        # from the guess), and a feasible motion found joins the seeds.
+        certificate = phase1(transcription, _screen_start(diagnosis, transcription),
+                             tolerance, progress=progress)
         if certificate.certified:
+            setup = time.perf_counter() - started - certificate.wall_time
             return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, started=started, start=start)
+                               setup=setup, started=started, start=Start(certificate.x, "screen"))
         if certificate.feasible:
-            x0 = certificate.x  # start the optimisation from the feasible motion found
+            seeds = {**(seeds or {}), "phase1": transcription.control_points(certificate.x)}
+    start = starting_point(task, robot, effort, transcription, name, seeds, progress)
+    x0 = start.x
+    setup = time.perf_counter() - started - (certificate.wall_time if certificate else 0.0)
     solution, history, violations = _solve(transcription, x0, name, progress)
     iterations = start.iterations + solution.iterations
     worst = max(v["max"] for v in violations.values())
