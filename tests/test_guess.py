@@ -22,9 +22,12 @@ def pull_1n():
     return plan(TASKS / "planar3r_pull_1N.yaml", solver="sqp", check_first=False)
 
 
+@pytest.mark.slow
 def test_auto_guess_reaches_the_best_known_3r_optimum(pull_1n, tmp_path):
     assert pull_1n.status == "optimal"
     assert pull_1n.cost <= BEST_3R_1N
+    # The winner's short solve and the full solve together stay within the task's cap.
+    assert 0 < pull_1n.iterations <= pull_1n.task.solver.max_iter
     names = [s.name for s in pull_1n.seeds]
     assert names == list(SEEDS)  # every seed tried, in the documented order
     assert pull_1n.seed in names

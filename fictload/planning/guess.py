@@ -87,6 +87,12 @@ class Start:
     seeds: tuple[SeedOutcome, ...] = ()
     iterations: int = 0
 
+    def budget(self, options: SolverOptions) -> SolverOptions:
+        """The full solve's options: the task's cap less the winner's short solve, so
+        that the plan's iterations (both together) stay within the cap."""
+        return dataclasses.replace(options, max_iter=max(options.max_iter - self.iterations,
+                                                         0))
+
 
 def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                    transcription: Transcription, solver: str,

@@ -270,7 +270,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_transcription(transcription, x0, name, task.solver, progress)
+    solution, history = solve_transcription(transcription, x0, name, start.budget(task.solver),
+                                            progress)
     P = transcription.control_points(solution.x)
     transcription.cost_scale = 1.0
     cost = transcription.objective(solution.x)[0]
