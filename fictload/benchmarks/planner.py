@@ -1,8 +1,8 @@
 """Planner benchmark: our SQP, SciPy's SLSQP and IPOPT on the same transcription.
 
-Every solver runs through :func:`fictload.plan` (``check_first=False``), so all see the
-same transcription, the same initial guess and the same cost scaling; the solvers of one
-case run interleaved, ``repeats`` times, and the record keeps the medians. IPOPT (CasADi's
+Every solver solves the same transcription from the same start (:func:`common_start`)
+with the same cost scaling, as :func:`fictload.plan` does it; the solvers of one case run
+interleaved, ``repeats`` times, and the record keeps the medians. IPOPT (CasADi's
 ``nlpsol`` on our callbacks, :mod:`fictload.solvers.ipopt`) runs twice: with the exact
 Lagrangian Hessian where the problem has one (energy costs) and with its limited-memory
 Hessian, and gets ``ipopt_max_iter`` iterations (the reference should converge).
@@ -30,10 +30,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..models.bundled import planar_chain
-from ..planning.planner import plan
-from ..planning.task import Task, load_task
+from ..planning.guess import seed_guess
+from ..planning.planner import _solve, check_task, effort_limits
+from ..planning.task import Task, load_task, task_models
+from ..planning.transcription import Transcription
 from ..robot.dh_io import save_table
+from ..robot.model import RobotModel
+from ..solvers.threads import single_threaded
 from . import record
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
@@ -85,24 +91,49 @@ def _configured(task: Task, solver: Solver, ipopt_max_iter: int) -> Task:
     return task.with_changes(solver=settings)
 
 
+@single_threaded
+def common_start(task: Task) -> tuple[RobotModel, np.ndarray, np.ndarray, float]:
+    """The model, torque limits, start ``x0`` and its build time [s] shared by all solvers.
+
+    The start is the multi-start's ``relative`` seed (load-aware inverse kinematics along
+    the path, the planner's default guess before the multi-start), so that every solver
+    does a whole solve from the same point; ``plan``'s own multi-start runs each solver's
+    short solves from every seed, which the end-to-end part times.
+    """
+    robot, _ = task_models(task)
+    check_task(task, robot)
+    effort = effort_limits(task, robot)
+    started = time.perf_counter()
+    x0 = seed_guess("relative", task, robot, effort, Transcription(task, robot, effort))
+    return robot, effort, x0, time.perf_counter() - started
+
+
 def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_iter: int,
                progress: Callable[[str], None] = print) -> dict[str, dict[str, Any]]:
-    """Plans ``task`` with every solver, interleaved, ``repeats`` times."""
+    """Solves ``task``'s transcription from :func:`common_start` with every solver,
+    interleaved, ``repeats`` times."""
     if task.cost != "energy":
         # Without exact second derivatives "ipopt" already runs IPOPT's L-BFGS.
         solvers = [s for s in solvers if not (s.ipopt and s.hessian == "bfgs")]
+    robot, effort, x0, guess_s = common_start(task)
     runs: dict[str, list[dict[str, Any]]] = {s.label: [] for s in solvers}
     for repeat in range(repeats):
         for solver in solvers:
-            result = plan(_configured(task, solver, ipopt_max_iter), check_first=False)
+            configured = _configured(task, solver, ipopt_max_iter)
+            transcription = Transcription(configured, robot, effort)
+            solution, _, violations = _solve(transcription, x0, solver.name, None)
+            worst = max(v["max"] for v in violations.values())
+            status = solution.status
+            if status == "optimal" and worst > 10 * task.solver.feasibility:
+                status = "error"  # the plan's verdict rule
+            cost = float(transcription.objective(solution.x)[0])
             runs[solver.label].append({
-                "status": result.status, "iterations": result.iterations,
-                "cost": result.cost, "solve_s": result.wall_time,
-                "solve_cpu_s": result.solution.cpu_time, "setup_s": result.setup_time,
-                "n": int(result.solution.x.size)})
-            progress(f"  {solver.label:13s} run {repeat + 1}/{repeats}: {result.status}, "
-                     f"{result.iterations} it., cost {result.cost:.8g}, "
-                     f"{result.wall_time:.3f} s ({result.solution.cpu_time:.3f} s CPU)")
+                "status": status, "iterations": solution.iterations, "cost": cost,
+                "solve_s": solution.wall_time, "solve_cpu_s": solution.cpu_time,
+                "setup_s": guess_s, "n": int(solution.x.size)})
+            progress(f"  {solver.label:13s} run {repeat + 1}/{repeats}: {status}, "
+                     f"{solution.iterations} it., cost {cost:.8g}, "
+                     f"{solution.wall_time:.3f} s ({solution.cpu_time:.3f} s CPU)")
     out = {}
     for label, entries in runs.items():
         last = entries[-1]
@@ -246,14 +277,16 @@ def markdown(data: dict[str, Any]) -> str:
              "Generated by `scripts/bench_planner.py` (do not edit by hand).", "",
              record.describe(data), "",
              "## Solve (the solver's wall and CPU time, median of interleaved repeats)", "",
-             "Same transcription, guess and cost scaling for every solver, one BLAS thread. "
+             "Same transcription, start (the `relative` seed: load-aware inverse kinematics "
+             "along the path) and cost scaling for every solver, one BLAS thread; *guess*: "
+             "the time to build that start. "
              "*vs IPOPT*: solve CPU time over that of the faster IPOPT run that ended "
              "optimal (< 1: faster than IPOPT; CPU time because the machine is shared, and "
              "every solver runs on one thread). IPOPT's iteration cap: "
              f"{data['ipopt_max_iter']}; its time leaves out our sparsity-pattern detection.",
              "",
              "| task | n | solver | status | iterations | cost | solve [s] | solve CPU [s] | "
-             "vs IPOPT | setup [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "vs IPOPT | guess [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
     for task, solvers in data["cases"].items():
         for label, e in solvers.items():
             lines.append(f"| {task} | {e['n']} | {label} | {e['status']} | {e['iterations']} "
