@@ -58,3 +58,19 @@ def test_rest_to_rest_booleans_are_kept(value):
 def test_description_must_be_text():
     with pytest.raises(TaskError, match=r"field 'description': expected text"):
         task_from_dict({"model": str(MODEL), "duration": 2.0, "description": [1, 2]})
+
+
+@pytest.mark.parametrize("others, expected", [("model", "model"), ("none", None),
+                                              ([1, 2, 3], [1.0, 2.0, 3.0]),
+                                              ({"j2": 7}, {"j2": 7.0})])
+def test_torque_curves_with_other_limits(others, expected):
+    task = task_from_dict({"model": str(MODEL), "duration": 1.0, "torque_limits": {
+        "curves": {"j1": {"stall": 10, "speed": 2}}, "others": others}})
+    assert task.torque_limits == expected and task.torque_curves["j1"].stall == 10.0
+
+
+@pytest.mark.parametrize("others", ["huge", True, {"curves": {}}, [1, "x"]])
+def test_torque_curves_bad_other_limits(others):
+    with pytest.raises(TaskError, match=r"field 'torque_limits\.others"):
+        task_from_dict({"model": str(MODEL), "duration": 1.0, "torque_limits": {
+            "curves": {"j1": {"stall": 10, "speed": 2}}, "others": others}})

@@ -366,28 +366,28 @@ class _TaskReader:
             smoothing=self.number(d.get("smoothing", default(MetabolicCost, "smoothing")),
                                   "cost.smoothing", True))
 
-    def torque_limits(self, data: Any) -> tuple[Any, dict[str, TorqueCurve]]:
+    def torque_limits(self, data: Any, fld: str = "torque_limits"
+                      ) -> tuple[Any, dict[str, TorqueCurve]]:
         if data is None or data == "none":
             return None, {}
         if data == "model":
             return "model", {}
-        if isinstance(data, Mapping) and "curves" in data:
-            d = self.keys(data, {"curves", "others"}, "torque_limits")
+        if isinstance(data, Mapping) and "curves" in data and fld == "torque_limits":
+            d = self.keys(data, {"curves", "others"}, fld)
             curves = {}
-            for name, c in self.keys(d["curves"], set(d["curves"]), "torque_limits.curves"
-                                     ).items():
-                cd = self.keys(c, {"stall", "speed"}, f"torque_limits.curves.{name}")
+            for name, c in self.keys(d["curves"], set(d["curves"]), f"{fld}.curves").items():
+                cd = self.keys(c, {"stall", "speed"}, f"{fld}.curves.{name}")
                 curves[str(name)] = TorqueCurve(
-                    self.number(cd.get("stall"), f"torque_limits.curves.{name}.stall", True),
-                    self.number(cd.get("speed"), f"torque_limits.curves.{name}.speed", True))
-            return d.get("others", "model"), curves
+                    self.number(cd.get("stall"), f"{fld}.curves.{name}.stall", True),
+                    self.number(cd.get("speed"), f"{fld}.curves.{name}.speed", True))
+            # The joints without a curve: any of the other forms (not curves again).
+            return self.torque_limits(d.get("others", "model"), f"{fld}.others")[0], curves
         if isinstance(data, Mapping):
-            return {str(k): self.number(v, f"torque_limits.{k}", True)
-                    for k, v in data.items()}, {}
+            return {str(k): self.number(v, f"{fld}.{k}", True) for k, v in data.items()}, {}
         if isinstance(data, list):
-            return [self.number(v, "torque_limits", True) for v in data], {}
-        raise self.fail("torque_limits", "expected model, none, a list, a mapping joint: "
-                        "limit, or {curves: {joint: {stall, speed}}}")
+            return [self.number(v, fld, True) for v in data], {}
+        raise self.fail(fld, "expected model, none, a list, a mapping joint: limit, or "
+                             "{curves: {joint: {stall, speed}}}")
 
     def task(self, data: Any) -> Task:
         d = self.keys(data, _TASK_KEYS, "")

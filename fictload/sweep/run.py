@@ -309,6 +309,9 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
     params = tuple(parse_sets(sets))
     cases = expand_cases(data, params, combine)
     base = task_path.parent.resolve()
+    if progress:  # the reach check can take seconds on large models
+        print(f"sweep: validating {len(cases)} cases (fields, model, transcription, reach)",
+              file=sys.stderr, flush=True)
     validate_cases(cases, base, str(task_path))
 
     outdir = Path(outdir)
