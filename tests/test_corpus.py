@@ -224,6 +224,10 @@ CASES += [
 ]
 
 
+PROGRESS = ("sweep: validating",)
+"""Progress lines that may precede an error (a stage that ran before the error)."""
+
+
 def snapshot(folder: Path) -> dict[str, tuple[bytes, int]]:
     """Every file under ``folder`` with its bytes and mode."""
     return {str(p.relative_to(folder)): (p.read_bytes(), p.stat().st_mode)
@@ -254,7 +258,11 @@ def test_bad_input_exits_2_with_one_line_and_writes_nothing(case, tmp_path, caps
         code = exc.code
     out, err = capsys.readouterr()
     assert code == 2, (out, err)
-    assert err.count("\n") == 1 and err.startswith("fictload: error: "), err
+    # One error line, last; before it at most the progress lines of stages that ran.
+    *progress, error = err.splitlines()
+    assert error.startswith("fictload: error: ") and err.endswith("\n"), err
+    assert all(line.startswith(PROGRESS) for line in progress), err
+    err = error
     for needle in case.needles:
         assert needle.format(d=tmp_path) in err, f"{needle!r} not in {err!r}"
     assert snapshot(tmp_path) == before
