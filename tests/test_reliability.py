@@ -191,6 +191,8 @@ def test_class5_verify_uses_the_tasks_samples_and_says_so(tmp_path, capsys):
     ("tcp://127.0.0.1:99999", "port 1-65535"),
     ("http://127.0.0.1:8786", "scheme tcp"),
     ("tcp://127.0.0.1:1", "cannot connect to the Dask scheduler"),
+    ("127.0.0.1:1", "cannot connect to the Dask scheduler"),  # host:port means tcp
+    ("tcp://127.0.0.1", "expected an address like"),
 ])
 def test_class6_scheduler_errors_leave_nothing(tmp_path, capfd, monkeypatch, address, needle):
     import fictload.sweep.run as sweep_run

@@ -207,15 +207,15 @@ def _executor_rows(jobs: list[tuple[Any, ...]], workers: int,
             raise
 
 
-_ADDRESS = re.compile(r"(tcp|tls|ws|wss|ucx)://(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
+_ADDRESS = re.compile(r"((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
 
 
 def connect(scheduler: Any, timeout: float | None = None) -> Any:
     """A ``dask.distributed.Client`` for ``scheduler``, checked before anything runs.
 
     Args:
-        scheduler: ``tcp://host:port`` (or tls, ws, wss, ucx), or anything ``Client``
-            accepts (a ``LocalCluster``).
+        scheduler: ``tcp://host:port`` (or tls, ws, wss, ucx; ``host:port`` means tcp),
+            or anything ``Client`` accepts (a ``LocalCluster``).
         timeout: Seconds to wait for the scheduler [s] (default ``CONNECT_TIMEOUT``).
 
     Raises:
@@ -223,10 +223,10 @@ def connect(scheduler: Any, timeout: float | None = None) -> Any:
     """
     if isinstance(scheduler, str):
         match = _ADDRESS.fullmatch(scheduler.strip())
-        if match is None or not 0 < int(match.group(3)) < 65536:
+        if match is None or not 0 < int(match.group(4)) < 65536:
             raise SweepError(f"--scheduler {scheduler!r}: expected an address like "
-                             "tcp://host:8786 (scheme tcp, tls, ws, wss or ucx; port "
-                             "1-65535)")
+                             "tcp://host:8786 or host:8786 (scheme tcp, tls, ws, wss or "
+                             "ucx; port 1-65535)")
     try:
         from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dependency declared
