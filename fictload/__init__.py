@@ -35,8 +35,9 @@ Applications
         Parameter sweeps over task files.
 
 Errors
-    FictloadError and its subclasses TableError, ExtensionError, ConversionError,
-    ModelError, TaskError, SolverError, UsageError, SweepError.
+    FictloadError (``source`` and ``field`` say which file and field) and its subclasses
+    FileError, TableError, ExtensionError, ConversionError, ModelError, TaskError,
+    SolverError, UsageError, SweepError.
 
 Example::
 
@@ -77,8 +78,8 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "solvers.slsqp": ("solve_slsqp",),
     "sweep": ("run_sweep", "expand_cases"),
     "exceptions": (
-        "FictloadError", "TableError", "ExtensionError", "ConversionError", "ModelError",
-        "TaskError", "SolverError", "UsageError", "SweepError",
+        "FictloadError", "FileError", "TableError", "ExtensionError", "ConversionError",
+        "ModelError", "TaskError", "SolverError", "UsageError", "SweepError",
     ),
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
@@ -95,6 +96,7 @@ __all__ = [
     "ExternalLoad",
     "FictitiousRequest",
     "FictloadError",
+    "FileError",
     "InverseDynamics",
     "JointLoads",
     "JointTerms",
@@ -161,6 +163,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
         ConversionError,
         ExtensionError,
         FictloadError,
+        FileError,
         ModelError,
         SolverError,
         SweepError,
