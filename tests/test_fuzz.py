@@ -159,3 +159,29 @@ def test_fuzz_long(kind, data, capsys):
         check_task(dump(data.draw(mutated_mapping(TASK_DATA, 6)), "yaml"), capsys)
     else:
         check_urdf(data.draw(mutated_urdf(URDF_TEXT, 6)), capsys)
+
+
+# ------------------------------------------------------------------ command-line values
+
+
+SPEC_TEXT = st.one_of(
+    st.text(max_size=24),
+    st.from_regex(r"j[0-9x]{0,2}(:[fmxyz, ]{0,12}(:[a-z]{0,7})?)?", fullmatch=True))
+
+
+@FAST
+@given(spec=SPEC_TEXT)
+def test_fictitious_specs(spec, capsys):
+    from fictload import parse_request
+
+    _clean(lambda: parse_request(spec))
+    _cli(["extend", str(MODEL), "-f", spec], capsys)
+
+
+@FAST
+@given(text=st.one_of(st.text(max_size=30), st.from_regex(
+    r"[a-z_.\[\]0-9]{1,16}=[-0-9.,:\[\]{} a-z]{0,20}", fullmatch=True)))
+def test_sweep_set_grammar(text):
+    from fictload.sweep import expand_cases
+
+    _clean(lambda: expand_cases(TASK_DATA, [text]))
