@@ -1,8 +1,11 @@
 """The ``fictload`` command line: a thin layer over the Python API.
 
-Exit codes: 0 on success, 1 when a plan is not optimal or a check fails, 2 on bad input
-(one line on stderr, no output file written), 130 on Ctrl-C, 141 when the reader of the
-output goes away (``fictload show ... | head``).
+Exit codes: 0 on success, 2 on bad input (one line on stderr, no output file written),
+130 on Ctrl-C, 141 when the reader of the output goes away (``fictload show ... | head``).
+``fictload plan`` also tells its verdict: 0 ``optimal``, 1 ``infeasible`` (a phase-1
+certificate), 3 ``iteration_limit``, 4 ``error`` (the solver broke down and no phase-1 could
+classify the task); ``fictload check`` exits 1 when the static screen flags the task;
+``fictload sweep`` exits 1 when any case is not optimal.
 """
 
 from __future__ import annotations
@@ -206,7 +209,7 @@ def _planned_motion(outdir: Path, extended, original):
 
 def cmd_plan(args: argparse.Namespace) -> int:
     from .planning.outputs import write_outputs
-    from .planning.planner import plan
+    from .planning.planner import EXIT_CODES, plan
     from .planning.task import load_task
 
     outdir = check_writable(args.output, folder=True)  # before minutes of work
@@ -214,11 +217,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
     files = write_outputs(result, outdir, plots=not args.no_plots)
+    if args.view and (outdir / "trajectory_dense.csv").exists():
+        from .view import write_view
+
+        files.append(write_view(outdir, outdir / "view.html"))
     cost = "-" if result.cost != result.cost else f"{result.cost:.6g}"
     print(f"{result.status}: cost {cost}, {result.iterations} iterations, "
           f"{result.wall_time:.3g} s ({result.solver}); {result.message}")
     print(f"wrote {len(files)} files to {outdir}")
-    return 0 if result.status == "optimal" else 1
+    return EXIT_CODES[result.status]
 
 
 def cmd_check(args: argparse.Namespace) -> int:
@@ -435,7 +442,9 @@ def build_parser() -> argparse.ArgumentParser:
     ver.add_argument("--strict", action="store_true", help=argparse.SUPPRESS)
     ver.set_defaults(func=cmd_verify)
 
-    pl = sub.add_parser("plan", help="plan the optimal motion of a task")
+    pl = sub.add_parser("plan", help="plan the optimal motion of a task",
+                        epilog="exit codes: 0 optimal, 1 infeasible (phase-1 certificate), "
+                               "2 bad input, 3 iteration_limit, 4 error")
     pl.add_argument("task", help="task file (YAML) or a bundled task's name (fictload tasks)")
     pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     pl.add_argument("--solver", choices=("sqp", "slsqp", "ipopt"),
@@ -443,16 +452,105 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     pl.add_argument("--no-check", action="store_true",
-                    help="optimise even if the static feasibility check fails")
+                    help="skip the static screen (zero acceleration); verdicts are the "
+                         "same, a flagged task is always tried dynamically")
+    pl.add_argument("--view", action="store_true",
+                    help="also write OUTDIR/view.html, the 3-D view (see fictload view)")
     pl.set_defaults(func=cmd_plan)
 
-    ch = sub.add_parser("check", help="static feasibility of a task along its path")
+    ch = sub.add_parser("check", help="static screen of a task along its path (zero "
+                                      "acceleration: a diagnosis, not a verdict)")
     ch.add_argument("task", help="task file (YAML) or a bundled task's name")
     ch.add_argument("--quiet", "-q", action="store_true", help="no per-sample lines")
     ch.set_defaults(func=cmd_check)
 
     add_sweep_parser(sub)
+    _add_view_parser(sub)
+    _add_loads_parser(sub)
     return parser
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from .view import write_view
+
+    outdir = Path(args.outdir)
+    if not outdir.is_dir():
+        raise UsageError(f"{outdir}: not a fictload result folder (no such folder)")
+    out = check_writable(args.output if args.output else outdir / "view.html")
+    write_view(outdir, out)
+    print(f"wrote {out} (open it in a browser; it needs no network)")
+    return 0
+
+
+def _add_view_parser(sub) -> None:
+    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file")
+    view.add_argument("outdir", help="output folder of fictload plan or fictload loads")
+    view.add_argument("-o", "--output", help="HTML file to write (default OUTDIR/view.html)")
+    view.set_defaults(func=cmd_view)
+
+
+def cmd_loads(args: argparse.Namespace) -> int:
+    from .planning.outputs import write_loads_csv, write_loads_outputs
+    from .planning.recorded import motion_loads, read_loads, read_motion
+    from .robot.loading import load_models
+
+    requests = _requests(args.fictitious)
+    if not requests:
+        raise UsageError("loads needs at least one --fictitious JOINT[:components[:side]]")
+    out = Path(args.output)
+    check_writable(out, folder=out.suffix.lower() != ".csv")
+    extended, original = load_models(_model_path(args.model), requests, gravity=args.gravity)
+    real = [extended.names[i] for i in extended.real_indices]
+    recording = read_motion(args.motion, real)
+    loads = read_loads(args.loads) if args.loads else ()
+    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing)
+    print(f"motion: {len(recording.times)} samples over {result.duration:g} s from "
+          f"{args.motion}; {result.profiles.method}")
+    if out.suffix.lower() == ".csv":
+        files = [write_loads_csv(result, out)]
+    else:
+        files = write_loads_outputs(result, out, plots=not args.no_plots)
+        if args.view:
+            from .view import write_view
+
+            files.append(write_view(out, out / "view.html"))
+    print(f"wrote {', '.join(str(f) for f in files[:3])}"
+          + (f" and {len(files) - 3} more" if len(files) > 3 else ""))
+    if args.verify:
+        checks = result.verify(samples=args.samples)
+        for check in checks:
+            print(check.line())
+        failed = [c.name for c in checks if not c.passed]
+        print("all checks passed" if not failed else f"FAILED: {', '.join(failed)}")
+        return 1 if failed else 0
+    return 0
+
+
+def _add_loads_parser(sub) -> None:
+    lo = sub.add_parser("loads", help="constraint loads along a recorded motion (CSV)")
+    lo.add_argument("model", help="DH table, URDF, a bundled model's name, or "
+                                  "example-robot-data:<path>")
+    lo.add_argument("--motion", required=True, metavar="CSV",
+                    help="t and one column per real joint (<joint> or q:<joint>) [rad or m]; "
+                         "optional qd:<joint>, qdd:<joint>")
+    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    lo.add_argument("--loads", metavar="YAML",
+                    help="external loads: a YAML file with 'loads:' as in a task file")
+    lo.add_argument("--smoothing", type=float, metavar="LAMBDA",
+                    help="without qd/qdd columns: smoothing [s^5] of the quintic smoothing "
+                         "spline (weight of the integral of the squared third derivative; "
+                         "default: chosen by generalised cross-validation; 0 interpolates)")
+    lo.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                    help="gravity [m/s^2] (default: the table's; URDF: 0 0 -9.81)")
+    lo.add_argument("-o", "--output", required=True,
+                    help="a .csv file (torques, loads and their split at the recorded times) "
+                         "or an output folder like fictload plan's")
+    lo.add_argument("--no-plots", action="store_true", help="folder output: skip the figures")
+    lo.add_argument("--view", action="store_true", help="folder output: also write view.html")
+    lo.add_argument("--verify", action="store_true",
+                    help="run fictload verify's independent checks on the motion")
+    lo.add_argument("--samples", type=int, default=41, help="verification samples (41)")
+    lo.set_defaults(func=cmd_loads)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
