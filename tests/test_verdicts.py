@@ -11,10 +11,11 @@ import pytest
 from fictload import load_task, plan, planar_chain
 from fictload.cli import main
 from fictload.planning.feasibility import phase1
-from fictload.planning.planner import analyse, effort_limits, initial_guess
+from fictload.planning.guess import initial_guess
+from fictload.planning.planner import analyse, effort_limits
 from fictload.planning.task import task_models
 from fictload.planning.transcription import Transcription
-from fictload.robot.dh import dump_table
+from fictload.robot.dh_io import dump_table
 
 TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 
