@@ -152,3 +152,14 @@ def test_browser_planned_3r_with_plan_view(tmp_path):
     stats = browser_checks(out / "view.html", tmp_path / "shots", 0.0, 2.0)
     print(stats)
     _assert_view(stats)
+
+
+def test_show_view_is_an_inline_notebook_frame(tmp_path):
+    import fictload
+
+    folder = _recorded_3r(tmp_path / "rec")
+    shown = fictload.show_view(folder, height=300)
+    html = shown._repr_html_()
+    assert "<iframe srcdoc=" in html and "height: 300px" in html
+    # The page is escaped into the attribute, so the notebook's HTML stays well formed.
+    assert "MeshCat.Viewer" in html and "<script>" not in html

@@ -39,5 +39,5 @@ def show_view(source: Any, height: int = 480):
     from IPython.display import HTML
 
     page = html_text.escape(render(_scene(source)), quote=True)
-    return HTML(f'<iframe srcdoc="{page}" style="width: 100%; height: {height}px; '
-                'border: none"></iframe>')
+    return HTML(f'<div style="width: 100%; height: {height}px"><iframe srcdoc="{page}" '
+                'style="width: 100%; height: 100%; border: none"></iframe></div>')
