@@ -80,11 +80,11 @@ def human_figures(iterations: int) -> None:
         run = reproduce_human(tmp, max_iter=iterations, progress=say)
         for case, prefix in zip(run.cases, ("human_metabolic", "human_energy"), strict=True):
             say(f"   {case.name}: {case.result.status}, cost {case.result.cost:.6g}")
-            shutil.copy(case.folder / "elbow_force_along_forearm.png",
+            shutil.copy(case.outdir / "elbow_force_along_forearm.png",
                         FIGURES / f"{prefix}_elbow_force.png")
             if prefix == "human_energy":
-                shutil.copy(case.folder / "posture.png", FIGURES / f"{prefix}_posture.png")
-                copy_figures(case.folder, prefix, ("torques", "joint_profiles"), 1.0)
+                shutil.copy(case.outdir / "posture.png", FIGURES / f"{prefix}_posture.png")
+                copy_figures(case.outdir, prefix, ("torques", "joint_profiles"), 1.0)
 
 
 def recorded_figure() -> None:
