@@ -102,9 +102,6 @@ def _mask(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def browser_checks(html: Path, outdir: Path, t0: float, t1: float) -> dict[str, float]:
     """Open the page; measure the robot's pose change and the arrows (see the asserts)."""
-    reason = missing_browser()
-    if reason:
-        pytest.skip(f"headless-browser view test skipped: {reason}")
     shots = [Shot("full_t0", t0), Shot("full_t1", t1),
              Shot("robot_t0", t0, ("arrows", "path_tube", "tip_trace")),
              Shot("robot_t1", t1, ("arrows", "path_tube", "tip_trace")),
@@ -123,6 +120,14 @@ def browser_checks(html: Path, outdir: Path, t0: float, t1: float) -> dict[str, 
             "arrow_px": int(arrows.sum())}
 
 
+@pytest.fixture
+def browser():
+    """Skip, with the reason on one line, where no headless Chromium can run."""
+    reason = missing_browser()
+    if reason:
+        pytest.skip(f"headless-browser view test skipped: {reason}")
+
+
 def _assert_view(stats: dict) -> None:
     assert stats["errors"] == [], stats["errors"]
     assert stats["played"] > 0.05, "the animation did not advance after play"
@@ -133,7 +138,7 @@ def _assert_view(stats: dict) -> None:
 
 
 @pytest.mark.slow
-def test_browser_recorded_3r_and_human(tmp_path):
+def test_browser_recorded_3r_and_human(tmp_path, browser):
     """Headless Chromium, 3R (recorded motion) and 21-DOF human: no console error, the
     animation runs, two poses differ in the robot's region, arrows are drawn."""
     for name, folder, (t0, t1) in (("3r", _recorded_3r(tmp_path / "rec"), (0.0, 2.0)),
@@ -145,7 +150,7 @@ def test_browser_recorded_3r_and_human(tmp_path):
 
 
 @pytest.mark.slow
-def test_browser_planned_3r_with_plan_view(tmp_path):
+def test_browser_planned_3r_with_plan_view(tmp_path, browser):
     """``fictload plan --view`` on the paper's 3R task, checked in the browser."""
     out = tmp_path / "plan"
     assert main(["plan", str(TASK_3R), "-o", str(out), "-q", "--no-plots", "--view"]) == 0
@@ -163,3 +168,23 @@ def test_show_view_is_an_inline_notebook_frame(tmp_path):
     assert "<iframe srcdoc=" in html and "height: 300px" in html
     # The page is escaped into the attribute, so the notebook's HTML stays well formed.
     assert "MeshCat.Viewer" in html and "<script>" not in html
+
+
+@pytest.mark.slow
+def test_browser_planned_human(tmp_path, browser):
+    """A planned 21-DOF human result (the lever pull, stopped after a few SLSQP iterations:
+    the view, not the optimum, is under test) through write_outputs and fictload view."""
+    from dataclasses import replace
+
+    import fictload
+    from fictload.planning.outputs import write_outputs
+
+    task = fictload.load_task(ROOT / "fictload" / "tasks" / "human_lever_pull_energy.yaml")
+    task = task.with_changes(solver=replace(task.solver, max_iter=10))
+    result = fictload.plan(task)
+    out = tmp_path / "plan"
+    write_outputs(result, out, plots=False)
+    assert main(["view", str(out)]) == 0
+    stats = browser_checks(out / "view.html", tmp_path / "shots", 0.0, 2.0)
+    print(result.status, stats)
+    _assert_view(stats)

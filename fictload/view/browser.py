@@ -7,6 +7,7 @@ machine quiet (no sandbox, no network services, a fresh profile).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import tempfile
@@ -68,7 +69,8 @@ class BrowserRun:
     Attributes:
         errors: Console errors and uncaught page errors, in order.
         screenshots: PNG file per shot name.
-        played: Animation time [s] reached after pressing play for a moment.
+        played: Animation time [s] reached after pressing play (the wait ends once it
+            passes 0.1 s, or after 20 s).
     """
 
     errors: list[str]
@@ -89,6 +91,7 @@ def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
     reason = missing_browser()
     if reason:
         raise UsageError(f"cannot open {html} in a browser: {reason}")
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
     from playwright.sync_api import sync_playwright
 
     outdir = Path(outdir)
@@ -107,7 +110,10 @@ def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
             page.goto(Path(html).resolve().as_uri())
             page.wait_for_function("window.fictloadView !== undefined", timeout=60000)
             page.evaluate("window.fictloadView.play()")
-            page.wait_for_timeout(600)
+            # Software rendering on a busy machine can take a while per frame: wait for the
+            # animation clock to pass 0.1 s (or 20 s of wall time), then read it.
+            with contextlib.suppress(PlaywrightTimeout):
+                page.wait_for_function("window.fictloadView.time() > 0.1", timeout=20000)
             played = float(page.evaluate("window.fictloadView.time()"))
             for shot in shots:
                 for group in GROUPS:
