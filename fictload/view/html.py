@@ -165,21 +165,36 @@ def render(scene: Scene) -> str:
 
     upright = points @ up[:3, :3].T
     centre = (upright.min(axis=0) + upright.max(axis=0)) / 2
-    return _page(scene, window.commands, centre, _view_direction(upright), size, scale)
+    tool = (scene.tip if scene.tip is not None else points[-1:]).mean(axis=0) @ up[:3, :3].T
+    return _page(scene, window.commands, centre, _view_direction(upright, tool), size, scale)
 
 
-def _view_direction(points: np.ndarray) -> np.ndarray:
-    """Camera direction (3,) from the scene centre: across the plane the robot moves in
-    (its least spread), raised a little, so a planar arm is seen face on."""
+def _view_direction(points: np.ndarray, tool: np.ndarray) -> np.ndarray:
+    """Camera direction (3,) from the scene centre, meshcat's z up.
+
+    A planar motion is seen face on (across its plane, from the -y side, raised a little).
+    Otherwise the camera looks across the motion's main horizontal direction from the side
+    the tool is on (a human's right arm is not hidden behind the trunk), turned 30 deg and
+    raised to show depth.
+    """
     spread = points - points.mean(axis=0)
-    normal = np.linalg.svd(spread, full_matrices=False)[2][-1]
-    if abs(normal[2]) > 0.9:  # moves in a horizontal plane: look from above, at a slant
-        normal = np.array([0.0, -0.6, 0.8])
-    normal[2] = 0.0
-    normal /= np.linalg.norm(normal)
-    if normal[1] > 0:  # from the -y side, like a plot with x to the right
-        normal = -normal
-    direction = normal + np.array([0.0, 0.0, 0.35])
+    values, axes = np.linalg.svd(spread, full_matrices=False)[1:]
+    planar = values[-1] < 0.05 * values[0]
+    if planar and abs(axes[-1][2]) < 0.9:
+        normal = axes[-1] * np.array([1.0, 1.0, 0.0])
+        normal /= np.linalg.norm(normal)
+        if normal[1] > 0:  # from the -y side, like a plot with x to the right
+            normal = -normal
+        direction = normal + np.array([0.0, 0.0, 0.35])
+        return direction / np.linalg.norm(direction)
+    flat = spread[:, :2]
+    minor = np.linalg.svd(flat, full_matrices=False)[2][-1]
+    if minor @ (tool[:2] - points.mean(axis=0)[:2]) < 0:
+        minor = -minor
+    turn = np.radians(30.0)
+    side = np.array([np.cos(turn) * minor[0] - np.sin(turn) * minor[1],
+                     np.sin(turn) * minor[0] + np.cos(turn) * minor[1], 0.0])
+    direction = side + np.array([0.0, 0.0, 0.5])
     return direction / np.linalg.norm(direction)
 
 
@@ -225,7 +240,7 @@ def _page(scene: Scene, commands: list[bytes], centre: np.ndarray, view: np.ndar
     if scene.tip is not None:
         legend.append('<span style="color:#ff7f0e">&#9632;</span> end effector')
     config = {"times": np.round(scene.times, 6).tolist(), "readouts": readouts,
-              "target": centre.tolist(), "view": view.tolist(), "distance": 1.25 * size}
+              "target": centre.tolist(), "view": view.tolist(), "distance": 1.4 * size}
     return _TEMPLATE.format(title=html.escape(scene.title), js=js, blobs=blobs,
                             config=json.dumps(config), legend="<br>".join(legend))
 
