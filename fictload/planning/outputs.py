@@ -73,11 +73,15 @@ def summary(result: PlanResult) -> dict:
         "fictitious": [{"joint": r.name, "measures": r.joint, "component": r.component,
                         "frame": r.frame} for r in result.robot.fictitious],
         "violations": result.violations,
+        "seed": result.seed,
+        "seeds": [s.as_dict() for s in result.seeds],
         "spline": {"degree": result.task.degree,
                    "control_points": result.task.control_points,
                    "duration": result.task.duration,
                    "values": result.control_points.tolist()},
     }
+    if result.phase1 is not None:
+        out["phase1"] = result.phase1.as_dict()
     if result.diagnosis is not None:
         d = result.diagnosis
         out["feasibility"] = {"feasible": d.feasible, "message": d.message(),
@@ -86,6 +90,8 @@ def summary(result: PlanResult) -> dict:
                               "worst_margin": float(d.margins[d.worst]),
                               "margins": d.margins.tolist(), "times": d.times.tolist(),
                               "binding_joints": d.joints}
+    else:  # the key is always there: null says no static check ran (--no-check, no path)
+        out["feasibility"] = None
     return out
 
 

@@ -16,9 +16,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError, did_you_mean
+from ..exceptions import ModelError, closest
 from .dh_io import load_table
-from .fictitious import FictitiousRequest
+from .fictitious import FictitiousRequest, parse_request
 from .model import RobotModel, model_from_table
 
 __all__ = ["EXAMPLE_ROBOT_DATA", "example_robots_dir", "load_models", "resolve_source"]
@@ -60,12 +60,18 @@ def resolve_source(source: str | os.PathLike) -> Path:
     path = robots / relative
     if not relative or not path.is_file():
         near = sorted(str(p.relative_to(robots)) for p in robots.rglob("*.urdf"))
+        guess = closest(relative, near)
+        if guess is None:  # often only the file name is right: suggest where it is
+            by_name = {Path(n).name: n for n in reversed(near)}
+            guess = by_name.get(closest(Path(relative).name, by_name) or "")
+        hint = f" (did you mean '{guess}'?)" if guess else ""
         raise ModelError(f"{text}: no such file in example-robot-data's robots folder "
-                         f"{robots}{did_you_mean(relative, near)}", source=text)
+                         f"{robots}{hint}", source=text)
     return path
 
 
-def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousRequest] = (), *,
+def load_models(source: str | os.PathLike,
+                fictitious: Iterable[FictitiousRequest | str] = (), *,
                 lock: Sequence[str] = (), keep: Sequence[str] = (),
                 gravity: Sequence[float] | None = None,
                 strict: bool = False) -> tuple[RobotModel, RobotModel]:
@@ -74,7 +80,8 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
     Args:
         source: A DH table (``.yaml``, ``.yml``, ``.json``), a ``.urdf`` file, or
             ``example-robot-data:<path under robots/>``.
-        fictitious: Fictitious-joint requests; none gives two equal models.
+        fictitious: Fictitious-joint requests, or their text ``"j3:fx,fy"``; none gives
+            the model as it is (with the fictitious joints the file itself records).
         lock: URDF only: real joints to lock at 0 (become fixed joints).
         keep: URDF only: alternatively, the real joints to keep; all others locked.
         gravity: Gravity [m/s^2], shape (3,); ``None`` keeps the table's (URDF: -9.81 z).
@@ -89,7 +96,8 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
         ModelError: ``lock`` / ``keep`` on a DH table, or an unknown joint in them.
     """
     path = resolve_source(source)
-    requests = list(fictitious)
+    # Strings as on the command line ("j3:fx,fy") work for tables as for URDFs.
+    requests = [parse_request(r) if isinstance(r, str) else r for r in fictitious]
     if path.suffix.lower() == ".urdf":
         from .urdf_fictitious import model_with_fictitious, model_with_sites
 
@@ -100,7 +108,9 @@ def load_models(source: str | os.PathLike, fictitious: Iterable[FictitiousReques
         if lock or keep:
             raise ModelError(f"{path}: only URDF models can be reduced with lock/keep")
         table = load_table(path, strict=strict)
-        models = (model_from_table(table, requests), model_from_table(table))
+        # An extended table's oracle is the table it was extended from.
+        models = (model_from_table(table, requests),
+                  model_from_table(table.without_fictitious()))
     if gravity is not None:
         for robot in models:
             robot.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
