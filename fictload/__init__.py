@@ -43,8 +43,9 @@ Applications
         Parameter sweeps over task files.
 
 Errors
-    FictloadError and its subclasses TableError, ExtensionError, ConversionError,
-    ModelError, TaskError, SolverError, UsageError, SweepError.
+    FictloadError (``source`` and ``field`` say which file and field) and its subclasses
+    FileError, TableError, ExtensionError, ConversionError, ModelError, TaskError,
+    SolverError, UsageError, SweepError.
 
 Example::
 
@@ -88,8 +89,8 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "solvers.ipopt": ("solve_ipopt",),
     "sweep": ("run_sweep", "expand_cases"),
     "exceptions": (
-        "FictloadError", "TableError", "ExtensionError", "ConversionError", "ModelError",
-        "TaskError", "SolverError", "UsageError", "SweepError",
+        "FictloadError", "FileError", "TableError", "ExtensionError", "ConversionError",
+        "ModelError", "TaskError", "SolverError", "UsageError", "SweepError",
     ),
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
@@ -106,6 +107,7 @@ __all__ = [
     "ExternalLoad",
     "FictitiousRequest",
     "FictloadError",
+    "FileError",
     "InverseDynamics",
     "JointLoads",
     "JointTerms",
@@ -179,6 +181,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
         ConversionError,
         ExtensionError,
         FictloadError,
+        FileError,
         ModelError,
         SolverError,
         SweepError,
