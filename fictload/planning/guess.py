@@ -20,8 +20,9 @@ limits, because one seed alone lands in whichever local optimum its basin holds 
     Control points handed to :func:`~fictload.planning.planner.plan` (e.g. the plan of
     a tighter task).
 
-Each seed gets a short solve (a twentieth of the iteration cap, at least 5); the best of them
-(feasible first, then cheapest) is where the full solve starts. Postures are followed
+Each seed gets a short solve (a twentieth of the iteration cap, at least 5, at most half of
+it); the best of them (the cheapest of those within ten tolerances of every bound, else
+the least violating) is where the full solve starts. Postures are followed
 along the path by continuation (each sample starts from the previous one).
 """
 
@@ -43,7 +44,11 @@ from .task import SolverOptions, Task
 from .transcription import Transcription
 
 BEND = 0.5  # [rad] reference bend of the kinematic branches
-FEASIBLE = 1e-3  # largest scaled violation for a short solve to rank as feasible
+# Largest scaled violation (1 = one tolerance beyond a bound) for a short solve to rank by
+# its cost. After 10 iterations on the human metabolic task every SLSQP seed is 1.1-7.7
+# tolerances off the 1 mm path tube; ranking by violation there (as with a threshold of
+# 1e-3 or 1) let an expensive seed win: 224.9 instead of 209.6 after 200 iterations.
+FEASIBLE = 10.0
 
 
 @dataclass(frozen=True)
@@ -122,7 +127,7 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
     for name, P in (given or {}).items():
         x = np.clip(transcription.vector(np.asarray(P, dtype=float)), lower, upper)
         builders.append((f"given:{name}", lambda x=x: x))
-    outcomes, ends = [], []
+    outcomes, ends, starts = [], [], []
     built: dict[str, np.ndarray] = {}
     for k, (name, build) in enumerate(builders):
         started = time.perf_counter()
@@ -132,8 +137,9 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
             if name == "relative":
                 raise  # the one seed earlier versions had: its error names the point
             continue
-        if any(np.allclose(x0, other, rtol=0, atol=1e-9) for other in ends):
+        if any(np.allclose(x0, other, rtol=0, atol=1e-9) for other in starts):
             continue  # the same start as an earlier seed
+        starts.append(x0)
         result = _short_solve(transcription, x0, solver, short)
         outcome = SeedOutcome(name=name, cost=result[1], violation=result[2],
                               iterations=result[3], status=result[4],
@@ -151,8 +157,10 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
 
 
 def short_iterations(task: Task) -> int:
-    """Iterations of a seed's short solve: a twentieth of the task's cap, at least 5."""
-    return max(5, task.solver.max_iter // 20)
+    """Iterations of a seed's short solve: a twentieth of the task's cap, at least 5, but
+    never more than half the cap (a tiny cap stays a cap)."""
+    cap = task.solver.max_iter
+    return min(max(5, cap // 20), max(1, cap // 2))
 
 
 def _rank(outcome: SeedOutcome) -> tuple[bool, float]:

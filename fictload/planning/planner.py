@@ -1,13 +1,15 @@
 """Optimal dynamic motion planning (the paper's sections 4 and 5.2), end to end.
 
 :func:`plan` takes a :class:`~fictload.planning.task.Task`, builds its model (with fictitious
-joints if asked), checks static feasibility along the path, builds a load-aware initial
-guess, transcribes the problem (:mod:`fictload.planning.transcription`), solves it with our SQP on
-ProxSuite QPs or with scipy's SLSQP, and evaluates the result: trajectories, torques,
-constraint loads, and the worst violation of every constraint kind.
+joints if asked), screens the path statically (zero acceleration), builds a load-aware
+initial guess, transcribes the problem (:mod:`fictload.planning.transcription`), solves it
+with our SQP on ProxSuite QPs or with scipy's SLSQP, and evaluates the result:
+trajectories, torques, constraint loads, and the worst violation of every constraint kind.
 
-An infeasible task comes back with ``status = "infeasible"`` and a diagnosis naming the
-joint and time where it cannot be met — never as ``"optimal"``.
+``infeasible`` needs a certificate for the transcribed dynamic problem: a converged
+phase-1 solve (:mod:`fictload.planning.feasibility`) whose least largest violation stays
+above tolerance, reported with the binding joint, constraint kind and time. The static
+screen never decides alone; see :func:`plan` for the four statuses.
 """
 
 from __future__ import annotations
@@ -24,15 +26,22 @@ from ..mechanics.constraints import ConstraintLoadSolver, JointLoads
 from ..mechanics.statics import Margin, StaticAnalysis
 from ..robot.model import RobotModel
 from ..solvers.problem import SQPResult
+from ..solvers.threads import single_threaded
 from .bspline import BSplineBasis
-from .guess import SeedOutcome, starting_point
-from .task import Task, load_task, task_models
+from .feasibility import Phase1Result, phase1
+from .guess import SeedOutcome, Start, fit_control_points, starting_point
+from .task import SolverOptions, Task, load_task, task_models
 from .transcription import Transcription
 
 
 @dataclass(frozen=True, eq=False)
 class Diagnosis:
-    """Static feasibility along the path (``fictload check``).
+    """The static screen along the path (``fictload check``): zero velocity and
+    acceleration at every sample.
+
+    Fast, and a diagnosis of where the loads are hard to hold, but not a verdict: a
+    rest-to-rest motion accelerates, and a redundant arm can use that inertia against
+    gravity and the loads (:func:`plan` tries a flagged task dynamically).
 
     Attributes:
         feasible: Whether every sample has a non-negative best static margin.
@@ -53,19 +62,21 @@ class Diagnosis:
     postures: np.ndarray
 
     def message(self) -> str:
-        """One line for people."""
+        """One line for people (a screen's finding, not a verdict on the motion)."""
         k = self.worst
         m = self.margins[k]
         if self.feasible:
-            return (f"statically feasible: smallest best margin {100 * m:.2f} % "
+            return (f"static screen passed: smallest best static margin {100 * m:.2f} % "
                     f"(joint {self.joints[k]} at t = {self.times[k]:.3g} s)")
         bad = np.flatnonzero(self.margins < 0)
         others = [j for j in self.binding[k] if j != self.joints[k]]
         also = f" (as does {', '.join(others)}, balanced against it)" if others else ""
-        return (f"infeasible: no posture on the path holds the loads within the torque "
-                f"limits from t = {self.times[bad[0]]:.3g} s to {self.times[bad[-1]]:.3g} s; "
-                f"worst at t = {self.times[k]:.3g} s, where joint {self.joints[k]} needs "
-                f"{-100 * m:.2f} % more than its limit even in the best posture{also}")
+        return (f"static screen flags the task: holding still, no posture on the path keeps "
+                f"the torques within their limits from t = {self.times[bad[0]]:.3g} s to "
+                f"{self.times[bad[-1]]:.3g} s; worst at t = {self.times[k]:.3g} s, where "
+                f"joint {self.joints[k]} needs {-100 * m:.2f} % more than its limit even in "
+                f"the best posture{also} (accelerations can help or hurt: the screen is "
+                f"not a verdict)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,8 +90,9 @@ class PlanResult:
         robot: The model the solve used.
         cost: Cost value (unscaled: [N^2 m^2 s] for energy, [J] for metabolic).
         iterations: Solver iterations.
-        wall_time: Solver wall time [s] (initial guess and check excluded).
-        setup_time: Check + initial guess wall time [s].
+        wall_time: Solve wall time [s]: the optimisation and any phase-1 after it (or
+            before it, for a task the static screen flagged).
+        setup_time: Static screen + initial guess wall time [s].
         solver: ``sqp`` or ``slsqp``.
         control_points: B-spline control points of every joint, shape (nc, nv).
         violations: Per constraint kind: max scaled violation, joint and time of the worst.
@@ -88,6 +100,8 @@ class PlanResult:
         history: Per-iteration records of the solver.
         solution: What the solver returned (point, multipliers, KKT residual, violation),
             ``None`` when no solve ran.
+        phase1: The phase-1 solve behind an ``infeasible`` verdict or an unclassified
+            stop (:mod:`fictload.planning.feasibility`), ``None`` when none ran.
         seed: The initial guess the solve started from (the multi-start's winner,
             :mod:`fictload.planning.guess`).
         seeds: Every seed's short-solve outcome (empty for a given guess).
@@ -107,6 +121,7 @@ class PlanResult:
     diagnosis: Diagnosis | None = None
     history: list[dict[str, float]] = field(default_factory=list)
     solution: SQPResult | None = None
+    phase1: Phase1Result | None = None
     seed: str = ""
     seeds: tuple[SeedOutcome, ...] = ()
 
@@ -196,44 +211,72 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     times = np.linspace(0.0, task.duration, task.samples)
     points = task.path.at(times / task.duration)
     seeds = statics.seeds(8)
-    margins, joints, binding, postures = [], [], [], []
-    previous: Margin | None = None
-    for k, target in enumerate(points):
-        try:
-            found = statics.margin(target, seeds if previous is None
-                                   else [previous.q, *seeds[:3]])
-        except ValueError:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {times[k]:.3g} s is out of reach of '{task.end_effector}'"
-                            ) from None
-        margins.append(found.margin)
-        joints.append(found.joint)
-        binding.append(found.binding)
-        postures.append(found.q)
-        previous = found
-        if progress:
-            progress(f"check {k + 1}/{len(points)}: t = {times[k]:.3g} s, best margin "
-                     f"{100 * found.margin:6.2f} % ({found.joint})")
-    margins_arr = np.array(margins)
+    found: list[Margin | None] = [None] * len(points)
+
+    def search(k: int, starts: list[np.ndarray]) -> None:
+        best = statics.margin(points[k], starts)
+        if best is None and len(starts) < len(seeds):
+            best = statics.margin(points[k], seeds)  # the warm start fell off the point
+        if best is None:
+            raise TaskError(f"{task.source}: path point {np.round(points[k], 4).tolist()} "
+                            f"at t = {times[k]:.3g} s is out of reach of "
+                            f"'{task.end_effector}'")
+        if found[k] is None or best.margin > found[k].margin:
+            found[k] = best
+
+    # Continuation forwards, then backwards, each sample warm-started from its neighbour's
+    # best posture and the better of the two kept: one pass alone follows whichever
+    # branch round-off picked (the 10 kN task's worst margin was -0.98 % without
+    # fictitious joints and -0.97 % with them); 8 seeds only at both ends.
+    last = len(points) - 1
+    for k in range(len(points)):
+        search(k, seeds if k == 0 else [found[k - 1].q])
+        if progress and (k % 10 == 0 or k == last):
+            progress(f"static screen (forward) {k + 1}/{len(points)}: t = {times[k]:.3g} s, "
+                     f"best margin {100 * found[k].margin:6.2f} % ({found[k].joint})")
+    for k in range(last, -1, -1):
+        search(k, [found[k].q, *seeds] if k == last else [found[k + 1].q])
+        if progress and (k % 10 == 0 or k == 0):
+            progress(f"static screen (backward) {k + 1}/{len(points)}: t = {times[k]:.3g} s, "
+                     f"best margin {100 * found[k].margin:6.2f} % ({found[k].joint})")
+    margins_arr = np.array([f.margin for f in found])
     worst = int(margins_arr.argmin())
     return Diagnosis(feasible=bool(margins_arr.min() >= -1e-9), times=times,
-                     margins=margins_arr, joints=joints, binding=binding, worst=worst,
-                     postures=np.array(postures))
+                     margins=margins_arr, joints=[f.joint for f in found],
+                     binding=[f.binding for f in found], worst=worst,
+                     postures=np.array([f.q for f in found]))
 
 
 # ------------------------------------------------------------------ planning
 
 
+#: ``fictload plan``'s exit code per status (2 is bad input, before any planning).
+EXIT_CODES = {"optimal": 0, "infeasible": 1, "iteration_limit": 3, "error": 4}
+
+
+@single_threaded
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None,
          seeds: Mapping[str, np.ndarray] | None = None) -> PlanResult:
     """Plan the optimal motion of a task.
 
+    Verdicts (``PlanResult.status``):
+
+    * ``optimal``: the solver met its KKT conditions and every constraint holds within
+      the task's feasibility tolerance;
+    * ``infeasible``: a converged phase-1 solve of the same transcription
+      (:mod:`fictload.planning.feasibility`) could not bring the largest violation below
+      the tolerance — a local certificate, named in the message with its binding
+      constraints;
+    * ``iteration_limit``: the solver hit ``solver.max_iter`` (the message says whether a
+      feasible motion is known);
+    * ``error``: the solver broke down and no phase-1 could classify the task.
+
     Args:
         task: The validated task, or the path of a task file.
         progress: Called with one line per stage / iteration (``None``: silent).
-        check_first: Run the static feasibility check before optimising; an infeasible
-            task is then reported without optimising.
+        check_first: Run the static screen (zero acceleration) first; a task it flags is
+            tried dynamically (phase-1) before any verdict.
         solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
         seeds: Extra initial guesses for the multi-start, full control points (nc, nv)
             by name (e.g. the plan of a tighter task).
@@ -241,8 +284,6 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     Returns:
         The :class:`PlanResult`.
     """
-    from .nlp import solve_transcription
-
     if not isinstance(task, Task):
         task = load_task(task)
     started = time.perf_counter()
@@ -251,45 +292,112 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     effort = effort_limits(task, robot)
     name = solver or task.solver.name
     transcription = Transcription(task, robot, effort)
+    tolerance = 10 * task.solver.feasibility
     diagnosis = None
     if check_first and task.path is not None and np.isfinite(effort).any():
         diagnosis = analyse(task, robot, effort, progress)
         if progress:
             progress(diagnosis.message())
-        if not diagnosis.feasible:
-            P = np.zeros((task.control_points, robot.nv))
-            return PlanResult(status="infeasible", message=diagnosis.message(), task=task,
-                              robot=robot, cost=float("nan"), iterations=0, wall_time=0.0,
-                              setup_time=time.perf_counter() - started, solver=name,
-                              control_points=P, diagnosis=diagnosis)
     start = starting_point(task, robot, effort, transcription, name, seeds, progress)
     x0 = start.x
+    certificate = None
     setup = time.perf_counter() - started
-    # The solvers see the cost scaled to 1 at the initial guess, so that their tolerances
-    # are relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
+    if diagnosis is not None and not diagnosis.feasible:
+        if progress:
+            progress("the static screen flags the task; trying the dynamic problem")
+        # From the initial guess or the screen's best postures, whichever violates less
+        # (a spline through the postures strays off the path where they switch branch).
+        starts = [x0, _screen_start(diagnosis, transcription)]
+        least = min(starts, key=lambda x: max(v["max"] for v in
+                                             measure_violations(transcription, x).values()))
+        certificate = phase1(transcription, least, tolerance, progress=progress)
+        if certificate.certified:
+            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
+                               setup=setup, started=started, start=start)
+        if certificate.feasible:
+            x0 = certificate.x  # start the optimisation from the feasible motion found
+    solution, history, violations = _solve(transcription, x0, name, progress,
+                                           start.budget(task.solver))
+    iterations = start.iterations + solution.iterations
+    worst = max(v["max"] for v in violations.values())
+    if not (solution.status == "optimal" and worst <= tolerance) and worst > tolerance:
+        certificate = phase1(transcription, solution.x, tolerance, progress=progress)
+        if certificate.certified:
+            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
+                               setup=setup, started=started, start=start, solution=solution,
+                               history=history)
+        if certificate.feasible and solution.status != "iteration_limit":
+            if progress:
+                progress(f"{solution.message}; restarting from the phase-1 motion")
+            solution, history, violations = _solve(transcription, certificate.x, name,
+                                                   progress)
+            iterations += solution.iterations
+            worst = max(v["max"] for v in violations.values())
+    status, message = solution.status, solution.message
+    if status != "optimal" or worst > tolerance:
+        status = "iteration_limit" if status == "iteration_limit" else "error"
+        if worst <= tolerance:
+            message = f"{message}; the last iterate meets every constraint (not optimal)"
+        else:
+            message = f"{message}; stopped with violation {worst:.3g}, unclassified"
+            if certificate is not None:
+                message += f": {certificate.message()}"
+    cost = transcription.objective(solution.x)[0]
+    return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
+                      iterations=iterations,
+                      wall_time=time.perf_counter() - started - setup,
+                      setup_time=setup, solver=name,
+                      control_points=transcription.control_points(solution.x),
+                      violations=violations, diagnosis=diagnosis, history=history,
+                      solution=solution, phase1=certificate, seed=start.seed,
+                      seeds=start.seeds)
+
+
+def _solve(transcription: Transcription, x0: np.ndarray, name: str,
+           progress: Callable[[str], None] | None, options: SolverOptions | None = None
+           ) -> tuple[SQPResult, list[dict[str, float]], dict[str, dict[str, object]]]:
+    """One optimisation from x0 (``options``: the task's unless given): the solver's
+    result, its history and the violations."""
+    from .nlp import solve_transcription
+
+    # The solvers see the cost scaled to 1 at the start, so that their tolerances are
+    # relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_transcription(transcription, x0, name, start.budget(task.solver),
-                                            progress)
-    P = transcription.control_points(solution.x)
+    solution, history = solve_transcription(transcription, x0, name,
+                                            options or transcription.task.solver, progress)
     transcription.cost_scale = 1.0
-    cost = transcription.objective(solution.x)[0]
-    violations = measure_violations(transcription, solution.x)
-    status, message = solution.status, solution.message
-    worst = max((v["max"] for v in violations.values()), default=0.0)
-    if status == "optimal" and worst > 10 * task.solver.feasibility:
-        status, message = "infeasible", f"solver stopped with violation {worst:.3g}"
-    if status == "infeasible" and diagnosis is None and task.path is not None:
-        diagnosis = analyse(task, robot, effort, None)
-    if status == "infeasible" and diagnosis is not None:
-        message = f"{message}; {diagnosis.message()}"
-    return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
-                      iterations=start.iterations + solution.iterations,
-                      wall_time=solution.wall_time,
-                      setup_time=setup, solver=name, control_points=P,
-                      violations=violations, diagnosis=diagnosis, history=history,
-                      solution=solution, seed=start.seed, seeds=start.seeds)
+    return solution, history, measure_violations(transcription, solution.x)
+
+
+def _screen_start(diagnosis: Diagnosis, transcription: Transcription) -> np.ndarray:
+    """The screen's best postures (one per sample) as control points (free vector)."""
+    robot = transcription.robot
+    full = np.zeros((len(diagnosis.postures), robot.nv))
+    full[:, robot.real_indices] = diagnosis.postures
+    return transcription.vector(fit_control_points(transcription, full))
+
+
+def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcription,
+                certificate: Phase1Result, diagnosis: Diagnosis | None, setup: float,
+                started: float, start: Start, solution: SQPResult | None = None,
+                history: list[dict[str, float]] | None = None) -> PlanResult:
+    """The ``infeasible`` verdict on a phase-1 certificate; its motion is the phase-1 point
+    (the least violating one found)."""
+    message = f"infeasible: {certificate.message()}"
+    if diagnosis is not None:
+        message += f"; {diagnosis.message()}"
+    transcription.cost_scale = 1.0
+    return PlanResult(status="infeasible", message=message, task=task, robot=robot,
+                      cost=float("nan"),
+                      iterations=solution.iterations if solution is not None else 0,
+                      wall_time=time.perf_counter() - started - setup,
+                      setup_time=setup, solver=name,
+                      control_points=transcription.control_points(certificate.x),
+                      violations=measure_violations(transcription, certificate.x),
+                      diagnosis=diagnosis, history=history or [], solution=solution,
+                      phase1=certificate, seed=start.seed, seeds=start.seeds)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray

@@ -12,8 +12,9 @@ Naming (DESIGN.md):
   joint ``N`` carries a link ``N_axis`` at ``F_{i-1} Rz(theta) Tz(d)`` and a fixed joint
   ``N_dh`` adds ``Tx(a) Rx(alpha)``; rows inside a fictitious group end at ``N_helper``.
 
-The URDF carries no gravity; the table's gravity is written in a comment and applied to
-the Pinocchio model by :mod:`fictload.robot.model`.
+Links carry visual geometry only (:mod:`fictload.robot.visuals`: capsules along the DH legs,
+joint markers), no collision geometry. The URDF carries no gravity; the table's gravity is
+written in a comment and applied to the Pinocchio model by :mod:`fictload.robot.model`.
 """
 
 from __future__ import annotations
@@ -25,7 +26,11 @@ import yourdfpy
 from lxml import etree
 
 from ..exceptions import ConversionError
+from ..files import write_text_atomic
 from .dh import DHTable, rot_x, rot_z, row_transform, trans
+from .fictitious import reporting_offset, site_parent_link
+from .urdf_metadata import RecordedConstraint, add_constraint_elements
+from .visuals import table_visuals
 
 UNLIMITED = 1e9
 """Effort [N m or N] and velocity written when the table gives none: URDF requires both."""
@@ -94,6 +99,9 @@ def table_to_robot(table: DHTable) -> yourdfpy.Robot:
         parent = link
     links.append(yourdfpy.Link(name="tool"))
     joints.append(_fixed("tool_joint", parent, "tool", np.array(table.tool)))
+    visuals = table_visuals(table)
+    for link in links:
+        link.visuals = visuals.get(link.name, [])
     return yourdfpy.Robot(name=table.name, links=links, joints=joints)
 
 
@@ -122,15 +130,22 @@ def table_to_urdf_string(table: DHTable) -> str:
     root = tree.getroot()
     for i, line in enumerate(_header(table)):
         root.insert(i, etree.Comment(line.replace("--", "- -")))
+    add_constraint_elements(root, {
+        j.name: RecordedConstraint(
+            j.name, j.constraint.joint, j.constraint.component, j.constraint.frame,
+            site_parent_link(table, j.constraint.joint),
+            reporting_offset(table.convention, table.joints[table.index(j.constraint.joint)]))
+        for j in table.joints if j.constraint is not None})
     text = etree.tostring(tree, pretty_print=True, xml_declaration=True,
                           encoding="utf-8").decode()
     return text
 
 
 def write_urdf(table: DHTable, path: str | Path) -> Path:
-    """Write the URDF of ``table`` to ``path`` (parent folders must exist)."""
-    path = Path(path)
-    text = table_to_urdf_string(table)
-    path.write_text(text)
-    return path
+    """Write the URDF of ``table`` to ``path`` (parent folders must exist).
+
+    Raises:
+        FileError: ``path`` cannot be written (nothing is left half-written).
+    """
+    return write_text_atomic(path, table_to_urdf_string(table))
 
