@@ -22,8 +22,8 @@ limits, because one seed alone lands in whichever local optimum its basin holds 
 
 Each seed gets a short solve (a twentieth of the iteration cap, at least 5, at most half of
 it); the best of them (the cheapest of those within ten tolerances of every bound, else
-the least violating) is where the full solve starts. Postures are followed
-along the path by continuation (each sample starts from the previous one).
+the least violating) is where the full solve starts. Postures are followed along the path
+by continuation (each sample starts from the previous one).
 """
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ BEND = 0.5  # [rad] reference bend of the kinematic branches
 # Largest scaled violation (1 = one tolerance beyond a bound) for a short solve to rank by
 # its cost. After 10 iterations on the human metabolic task every SLSQP seed is 1.1-7.7
 # tolerances off the 1 mm path tube; ranking by violation there (as with a threshold of
-# 1e-3 or 1) let an expensive seed win: 224.9 instead of 209.6 after 200 iterations.
+# 1e-3 or 1) let an expensive seed win: 224.9 instead of 210.1 after 200 iterations.
 FEASIBLE = 10.0
 
 

@@ -14,6 +14,7 @@ screen never decides alone; see :func:`plan` for the four statuses.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable, Mapping
@@ -316,8 +317,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                                setup=setup, started=started, start=start)
         if certificate.feasible:
             x0 = certificate.x  # start the optimisation from the feasible motion found
-    solution, history, violations = _solve(transcription, x0, name, progress,
-                                           start.budget(task.solver))
+    solution, history, violations = _solve(transcription, x0, name,
+                                           start.budget(task.solver), progress)
     iterations = start.iterations + solution.iterations
     worst = max(v["max"] for v in violations.values())
     if not (solution.status == "optimal" and worst <= tolerance) and worst > tolerance:
@@ -329,8 +330,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         if certificate.feasible and solution.status != "iteration_limit":
             if progress:
                 progress(f"{solution.message}; restarting from the phase-1 motion")
+            remaining = dataclasses.replace(task.solver,
+                                            max_iter=max(task.solver.max_iter - iterations, 0))
             solution, history, violations = _solve(transcription, certificate.x, name,
-                                                   progress)
+                                                   remaining, progress)
             iterations += solution.iterations
             worst = max(v["max"] for v in violations.values())
     status, message = solution.status, solution.message
@@ -353,11 +356,11 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                       seeds=start.seeds)
 
 
-def _solve(transcription: Transcription, x0: np.ndarray, name: str,
-           progress: Callable[[str], None] | None, options: SolverOptions | None = None
+def _solve(transcription: Transcription, x0: np.ndarray, name: str, options: SolverOptions,
+           progress: Callable[[str], None] | None
            ) -> tuple[SQPResult, list[dict[str, float]], dict[str, dict[str, object]]]:
-    """One optimisation from x0 (``options``: the task's unless given): the solver's
-    result, its history and the violations."""
+    """One optimisation from x0 within ``options`` (its cap is what is left of the
+    task's): the solver's result, its history and the violations."""
     from .nlp import solve_transcription
 
     # The solvers see the cost scaled to 1 at the start, so that their tolerances are
@@ -365,8 +368,7 @@ def _solve(transcription: Transcription, x0: np.ndarray, name: str,
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_transcription(transcription, x0, name,
-                                            options or transcription.task.solver, progress)
+    solution, history = solve_transcription(transcription, x0, name, options, progress)
     transcription.cost_scale = 1.0
     return solution, history, measure_violations(transcription, solution.x)
 
