@@ -29,9 +29,9 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     objective, with a residual of zeros whose Jacobian is :meth:`Transcription.cost_factor`:
     it adds nothing to the cost or its gradient, but the SQP's Gauss–Newton matrix
     ``J_r'J_r`` is then the convex part of the cost's exact Hessian (the smoothed |.|
-    terms' curvature, ~1/smoothing where they bend), and ``second_order`` the rest. (With
-    damped BFGS instead, neither solver converged on the human task within 1000
-    iterations.)
+    terms' curvature, ~1/smoothing where they bend), and ``second_order`` the rest.
+    (Neither this nor damped BFGS converges on the bundled human metabolic task within
+    its 200 iterations; see the benchmark record.)
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
