@@ -31,7 +31,7 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     ``J_r'J_r`` is then the convex part of the cost's exact Hessian (the smoothed |.|
     terms' curvature, ~1/smoothing where they bend), and ``second_order`` the rest.
     (Neither this nor damped BFGS converges on the bundled human metabolic task within
-    its 200 iterations; see the benchmark record.)
+    its 200 iterations: the README's "Metabolic cost and the SQP".)
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
