@@ -41,3 +41,12 @@ def test_import_seconds_sums_top_level_imports_only():
 def test_planar_chain_task_plans_on_the_chain(tmp_path):
     task = planner.planar_chain_task(4, tmp_path)
     assert task.end_effector == "j4_link" and task.torque_limits is None
+
+
+def test_solve_case_runs_a_solver_from_the_common_start():
+    from fictload import load_task
+
+    task = load_task(planner.TASKS / "planar3r_pull_10kN_j1_8700.yaml")
+    out = planner.solve_case(task, planner.SOLVERS[:1], 1, 100, progress=lambda _: None)
+    assert out["sqp"]["status"] == "optimal" and out["sqp"]["n"] == 39
+    assert out["sqp"]["ratio_to_ipopt"] is None  # no IPOPT run to compare with

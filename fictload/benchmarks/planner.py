@@ -121,7 +121,8 @@ def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_it
         for solver in solvers:
             configured = _configured(task, solver, ipopt_max_iter)
             transcription = Transcription(configured, robot, effort)
-            solution, _, violations = _solve(transcription, x0, solver.name, None)
+            solution, _, violations = _solve(transcription, x0, solver.name,
+                                             configured.solver, None)
             worst = max(v["max"] for v in violations.values())
             status = solution.status
             if status == "optimal" and worst > 10 * task.solver.feasibility:
