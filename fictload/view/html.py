@@ -166,16 +166,17 @@ def render(scene: Scene) -> str:
     upright = points @ up[:3, :3].T
     centre = (upright.min(axis=0) + upright.max(axis=0)) / 2
     tool = (scene.tip if scene.tip is not None else points[-1:]).mean(axis=0) @ up[:3, :3].T
-    return _page(scene, window.commands, centre, _view_direction(upright, tool), size, scale)
+    direction = _view_direction(upright, upright[0], tool)
+    return _page(scene, window.commands, centre, direction, size, scale)
 
 
-def _view_direction(points: np.ndarray, tool: np.ndarray) -> np.ndarray:
+def _view_direction(points: np.ndarray, base: np.ndarray, tool: np.ndarray) -> np.ndarray:
     """Camera direction (3,) from the scene centre, meshcat's z up.
 
     A planar motion is seen face on (across its plane, from the -y side, raised a little).
     Otherwise the camera looks across the motion's main horizontal direction from the side
-    the tool is on (a human's right arm is not hidden behind the trunk), turned 30 deg and
-    raised to show depth.
+    the tool is on, seen from the base (a human's right arm is not hidden behind the
+    trunk), turned 30 deg and raised to show depth.
     """
     spread = points - points.mean(axis=0)
     values, axes = np.linalg.svd(spread, full_matrices=False)[1:]
@@ -189,7 +190,7 @@ def _view_direction(points: np.ndarray, tool: np.ndarray) -> np.ndarray:
         return direction / np.linalg.norm(direction)
     flat = spread[:, :2]
     minor = np.linalg.svd(flat, full_matrices=False)[2][-1]
-    if minor @ (tool[:2] - points.mean(axis=0)[:2]) < 0:
+    if minor @ (tool[:2] - base[:2]) < 0:
         minor = -minor
     turn = np.radians(30.0)
     side = np.array([np.cos(turn) * minor[0] - np.sin(turn) * minor[1],
