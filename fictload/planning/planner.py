@@ -408,7 +408,8 @@ def measure_violations(transcription: Transcription, x: np.ndarray
     """Worst violation of each constraint kind at the samples, with joint and time.
 
     Values are in the constraints' scaled units: torque in fractions of the limit, path
-    in (distance / tolerance)^2 - 1, etc.; 0 means satisfied.
+    in half-widths of the inscribed box beyond 1 (a component's deviation / (eps / sqrt(m))
+    - 1), constraint loads in fractions of their bound, etc.; 0 means satisfied.
     """
     c, _, lower, upper = transcription.inequalities(x)
     names = transcription.constraint_names()

@@ -1,7 +1,7 @@
 """Denavit–Hartenberg tables: the data model and its kinematics.
 
 A :class:`DHTable` is an immutable description of a serial chain: one :class:`DHJoint`
-row per single-DOF joint, in one convention (see ``../shared/DESIGN.md``):
+row per single-DOF joint, in one convention (see ``docs/conventions.md``):
 
 * ``standard`` (the paper's eq. 3): row i is ``Rz(theta) Tz(d) Tx(a) Rx(alpha)``, moving
   frame {i-1} to frame {i}; joint i moves about / along z_{i-1}.

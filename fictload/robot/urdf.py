@@ -1,6 +1,6 @@
 """DH table -> URDF conversion, built on yourdfpy's model classes.
 
-Naming (DESIGN.md):
+Naming (docs/conventions.md):
 
 * each DH row ``N`` becomes a movable URDF joint ``N`` (``revolute`` with limits, never
   ``continuous``, or ``prismatic``); fictitious rows keep their ``N_fict_<component>``

@@ -3,7 +3,8 @@
 The DH route (:mod:`fictload.robot.fictitious`) needs a DH table. This module does the same for
 any URDF: at a named revolute or prismatic joint it inserts zero-mass *fictitious joints*
 (held at zero displacement) whose generalised forces are the joint's constraint loads, in
-the sign convention of ``DESIGN.md`` (the wrench the parent side exerts on the child side).
+the sign convention of ``docs/conventions.md`` (the wrench the parent side exerts on the
+child side).
 
 Reporting frame rule. For a URDF joint with parent link P, origin O and unit axis a::
 
