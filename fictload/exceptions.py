@@ -14,7 +14,7 @@ from collections.abc import Iterable
 
 def closest(word: str, options: Iterable[str]) -> str | None:
     """The option closest to ``word`` (a typo or an abbreviation of it), or ``None``."""
-    options = list(options)
+    word, options = str(word), [str(o) for o in options]
     close = difflib.get_close_matches(word, options, n=1)
     if not close and len(word) >= 3:  # abbreviations difflib misses: tol -> tolerance
         close = [o for o in options if o.startswith(word)][:1]

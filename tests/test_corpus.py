@@ -139,6 +139,12 @@ TASKS = [  # (name, task text, needles beyond the file)
     ("task-fictitious-mapping", task(fictitious={"at": "j3"}), ("'fictitious'",)),
     ("task-fictitious-component", task(fictitious=[{"at": "j3", "components": ["fw"]}]),
      ("'fictitious[0]'", "fw")),
+    # found by tests/test_fuzz.py: these crashed with TypeError inside the reader
+    ("task-fictitious-components-null", task(fictitious=[{"at": "j3", "components": [None]}]),
+     ("'fictitious[0]'", "components")),
+    ("task-fictitious-components-true", task(fictitious=[{"at": "j3", "components": True}]),
+     ("'fictitious[0]'", "components")),
+    ("task-fictitious-at-number", task(fictitious=[{"at": 3}]), ("'fictitious[0]'", "text")),
     ("task-fictitious-joint", task(fictitious=[{"at": "j9"}]),
      ("'fictitious[0]'", "no joint 'j9'")),
     ("task-lock-on-table", task(lock=["j1"]), ("'lock'", "URDF")),

@@ -106,6 +106,11 @@ def request_from_dict(data: object, where: str = "fictitious") -> FictitiousRequ
     comps = data.get("components") or ()
     if isinstance(comps, str):
         comps = [c.strip() for c in comps.split(",")]
+    if not isinstance(comps, list | tuple) or not all(isinstance(c, str) for c in comps):
+        raise ExtensionError(f"{where}: components: expected a list of fx fy fz mx my mz, "
+                             f"got {comps!r}")
+    if not isinstance(data["at"], str) or not isinstance(data.get("frame", "child"), str):
+        raise ExtensionError(f"{where}: 'at' and 'frame' must be text, got {data!r}")
     request = FictitiousRequest(str(data["at"]), tuple(comps), str(data.get("frame", "child")))
     _check_words(request)
     return request
