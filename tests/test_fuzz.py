@@ -52,13 +52,13 @@ def _clean(call) -> None:
             assert str(exc).strip() and "Traceback" not in str(exc)
 
 
-def _cli(argv: list[str], capsys) -> None:
+def _cli(argv: list[str], capsys, allowed: tuple[int, ...] = (0, 2)) -> None:
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse
         code = exc.code
     err = capsys.readouterr().err
-    assert code in (0, 2), err
+    assert code in allowed, err
     if code == 2:
         errors = [line for line in err.splitlines() if line.startswith("fictload: error:")]
         assert len(errors) == 1, err
@@ -107,7 +107,9 @@ def check_task(data: bytes | str, capsys) -> None:
     with tempfile.TemporaryDirectory() as folder:
         path = _write(folder, "task.yaml", data)
         _clean(lambda: _plan_checks(path))
-        _cli(["verify", str(path), "--samples", "3"], capsys)
+        # 1 is a verdict, not a crash: absurd but finite loads (1e308 N) overflow the
+        # checks, which then fail.
+        _cli(["verify", str(path), "--samples", "3"], capsys, allowed=(0, 1, 2))
 
 
 @FAST
