@@ -1,12 +1,12 @@
 """The bundled model and the URDF files generated from it."""
 
-from pathlib import Path
 
 import numpy as np
+from helpers import ROOT
 
 from fictload.models.bundled import BUNDLED_URDFS, bundled_table, bundled_urdf_texts
 
-URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+URDF_DIR = ROOT / "urdf"
 
 
 def test_urdf_files_match_converter():

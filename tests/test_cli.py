@@ -7,11 +7,12 @@ from pathlib import Path
 import pinocchio as pin
 import pytest
 import yourdfpy
+from helpers import PLANAR3R
 
 from fictload import load_table
 from fictload.cli import main
 
-MODEL = str(Path(__file__).resolve().parent.parent / "fictload" / "models" / "planar3r.yaml")
+MODEL = str(PLANAR3R)
 
 
 def run(capsys, *argv):

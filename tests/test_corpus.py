@@ -10,10 +10,10 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ROOT
 
 from fictload.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL_TEXT = (ROOT / "fictload" / "models" / "planar3r.yaml").read_text()
 URDF_TEXT = (ROOT / "urdf" / "planar3r.urdf").read_text()
 TASK_DATA = yaml.safe_load((ROOT / "fictload" / "tasks" / "planar3r_pull_1N.yaml").read_text())

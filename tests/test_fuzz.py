@@ -13,13 +13,13 @@ from pathlib import Path
 import pytest
 import yaml
 from fuzz import damaged_bytes, dump, mutated_mapping, mutated_urdf
+from helpers import ROOT
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fictload import FictloadError, load_models, load_table, load_task
 from fictload.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "planar3r.yaml"
 URDF = ROOT / "urdf" / "planar3r_fict_j3.urdf"
 TASK = ROOT / "fictload" / "tasks" / "planar3r_pull_1N_fict.yaml"

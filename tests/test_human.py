@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import math
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import table_differences
+from helpers import ROOT, table_differences
 
 from fictload import ExternalLoad, StaticAnalysis, load_task, model_from_table
 from fictload.models.human import (
@@ -22,7 +21,6 @@ from fictload.models.human import (
 from fictload.robot.dh_io import InertiaWarning, load_table, table_from_dict, table_to_dict
 from fictload.robot.fictitious import FictitiousRequest, extend, reporting_frame
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "human21.yaml"
 TASKS = [ROOT / "fictload" / "tasks" / name
          for name in ("human_lever_pull.yaml", "human_lever_pull_energy.yaml")]

@@ -7,17 +7,15 @@ gravity along the URDF's "up", and static elbow loads that carry the pull.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import ROOT
 
 from fictload import ConstraintLoadSolver, StaticAnalysis
 from fictload.planning import planner
 from fictload.planning.task import load_task, task_models
 
-ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "fictload" / "tasks" / "human_urdf_lever_pull.yaml"
 DH_TASK = ROOT / "fictload" / "tasks" / "human_lever_pull_energy.yaml"
 KEEP = ("middle_lumbar_Z", "middle_lumbar_X", "middle_thoracic_Z", "middle_thoracic_X",

@@ -13,10 +13,9 @@ import sysconfig
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 from fictload.cli import main
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def fictload(python: str | None, *argv: str, cwd: Path) -> subprocess.CompletedProcess:

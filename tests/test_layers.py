@@ -11,8 +11,9 @@ import ast
 from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
-PACKAGE = Path(__file__).resolve().parents[1] / "fictload"
+PACKAGE = ROOT / "fictload"
 ORDER = ["base", "solvers", "robot", "models", "mechanics", "planning", "apps"]
 BASE_MODULES = {"exceptions", "files"}
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
+from helpers import ROOT
 from PIL import Image
 
 from fictload.mechanics.verify import sine_motion
@@ -23,7 +24,6 @@ from fictload.robot.loading import load_models
 from fictload.robot.urdf import table_to_urdf_string
 from fictload.robot.visuals import leg_radius
 
-ROOT = Path(__file__).resolve().parents[1]
 TASK = ROOT / "fictload" / "tasks" / "planar3r_pull_1N_fict.yaml"
 HUMAN = ROOT / "fictload" / "models" / "human21.yaml"
 

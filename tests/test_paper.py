@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import TASKS
 
 from fictload import load_task, plan
 from fictload.mechanics.verify import Check
@@ -19,8 +20,6 @@ from fictload.paper import (
 )
 from fictload.planning.planner import analyse, effort_limits
 from fictload.planning.task import task_models
-
-TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 
 
 def cheap(name: str):

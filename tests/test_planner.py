@@ -1,15 +1,13 @@
 """Planning end to end on the paper's 3R tasks: optimality, invariance, infeasibility."""
 
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import TASKS
 
 from fictload import bundled_table, load_task, model_from_table, plan, write_outputs
 from fictload.planning.kinematics import ancestry, point_hessian
-
-TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 
 
 def small(name: str, **changes):

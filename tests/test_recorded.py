@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
 from fictload.cli import main
 from fictload.mechanics.constraints import ConstraintLoadSolver
@@ -18,7 +19,6 @@ from fictload.planning.smoothing import smoothing_splines
 from fictload.robot.fictitious import parse_request
 from fictload.robot.loading import load_models
 
-ROOT = Path(__file__).resolve().parents[1]
 MOTIONS = ROOT / "fictload" / "motions"
 PLANAR3R = ROOT / "fictload" / "models" / "planar3r.yaml"
 RECORDED = MOTIONS / "planar3r_pull_1N_recorded.csv"

@@ -18,6 +18,7 @@ import pinocchio as pin
 import pytest
 import yaml
 import yourdfpy
+from helpers import ROOT
 
 from fictload import (
     ConversionError,
@@ -32,7 +33,6 @@ from fictload import (
 from fictload.cli import main
 from fictload.files import read_structured_file, write_text_atomic
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "planar3r.yaml"
 URDF = ROOT / "urdf" / "planar3r.urdf"
 TASK = ROOT / "fictload" / "tasks" / "planar3r_pull_1N.yaml"

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ROOT
 
 from fictload import extend, load_models, load_table, parse_request
 from fictload.cli import main
@@ -19,7 +20,6 @@ from fictload.robot.report import (
     format_model,
 )
 
-ROOT = Path(__file__).resolve().parents[1]
 MODEL = ROOT / "fictload" / "models" / "planar3r.yaml"
 
 

@@ -16,7 +16,7 @@ from typing import Any
 import matplotlib.pyplot as plt
 import pytest
 import yaml
-from helpers import png_ink
+from helpers import TASKS, png_ink
 from PIL import Image
 
 from fictload import TaskError
@@ -36,7 +36,6 @@ from fictload.sweep import (
     validate_cases,
 )
 
-TASKS = Path(__file__).resolve().parents[1] / "fictload" / "tasks"
 FORCES = "loads[0].force[0]=-1,-1000,-10000"
 
 

@@ -4,11 +4,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ROOT
 
 from fictload import TaskError, load_task
 from fictload.cli import main
 
-ROOT = Path(__file__).resolve().parent.parent
 TASK = ROOT / "fictload" / "tasks" / "planar3r_pull_1N.yaml"
 
 

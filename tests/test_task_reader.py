@@ -1,15 +1,14 @@
 """The task reader: defaults written once (the dataclasses), typed fields checked strictly."""
 
 from dataclasses import fields
-from pathlib import Path
 
 import pytest
 import yaml
+from helpers import ROOT
 
 from fictload import Task, TaskError, load_task, task_from_dict
 from fictload.planning.task import MetabolicCost, Path3D, SolverOptions
 
-ROOT = Path(__file__).resolve().parent.parent
 MODEL = ROOT / "fictload" / "models" / "planar3r.yaml"
 
 

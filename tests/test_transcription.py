@@ -1,16 +1,15 @@
 """Transcription: exact derivatives of cost and constraints vs central finite differences."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
 from fictload.planning.guess import fit_control_points
 from fictload.planning.planner import effort_limits, measure_violations
 from fictload.planning.task import task_from_dict, task_models
 from fictload.planning.transcription import Transcription
 
-ROOT = Path(__file__).resolve().parent.parent
 BASE = {
     "model": "fictload/models/planar3r.yaml", "duration": 2.0, "samples": 9,
     "end_effector": {"link": "j3_link", "point": [0.1, 0.0, 0.0]},

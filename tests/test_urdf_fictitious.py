@@ -15,6 +15,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yourdfpy
+from helpers import PLANAR3R
 
 from fictload import (
     ConversionError,
@@ -379,7 +380,7 @@ def test_verifier_passes_on_human_torso_and_right_arm() -> None:
 
 
 def test_reduce_model_works_on_dh_table_models() -> None:
-    table = Path(__file__).resolve().parents[1] / "fictload" / "models" / "planar3r.yaml"
+    table = PLANAR3R
     full, _ = load_models(table, [FictitiousRequest("j3", ("fx", "fy"), "child")])
     reduced = reduce_model(full, ["j1"], reference={"j1": 0.3})
     assert reduced.table is None

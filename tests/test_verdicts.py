@@ -2,11 +2,11 @@
 static screen only a screen, and four statuses whatever the solver."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import TASKS
 
 from fictload import load_task, plan, planar_chain
 from fictload.cli import main
@@ -16,8 +16,6 @@ from fictload.planning.planner import analyse, effort_limits
 from fictload.planning.task import task_models
 from fictload.planning.transcription import Transcription
 from fictload.robot.dh_io import dump_table
-
-TASKS = Path(__file__).resolve().parent.parent / "fictload" / "tasks"
 
 # A redundant planar 4R arm (0.5 m, 5 kg rods) carrying itself from nearly stretched out
 # (1.9 m along +X) inwards and up, rest to rest; only joint 1 is limited, at 172 N m. Held

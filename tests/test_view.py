@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
 from fictload.cli import main
 from fictload.mechanics.verify import sine_motion
@@ -16,7 +17,6 @@ from fictload.robot.loading import load_models
 from fictload.view import scene_from_outdir, scene_from_result, write_view
 from fictload.view.browser import Shot, capture, missing_browser
 
-ROOT = Path(__file__).resolve().parents[1]
 MOTIONS = ROOT / "fictload" / "motions"
 PLANAR3R = ROOT / "fictload" / "models" / "planar3r.yaml"
 HUMAN = ROOT / "fictload" / "models" / "human21.yaml"
