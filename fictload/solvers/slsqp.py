@@ -9,6 +9,7 @@ from scipy.optimize import minimize
 
 from .problem import (
     Evaluation,
+    IterationInfo,
     Multipliers,
     NLPProblem,
     SQPOptions,
@@ -76,8 +77,20 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
                             - at(x).c_in[upper_rows], "jac": lambda x: -at(x).J_in[upper_rows]})
     bounds = [(lo if np.isfinite(lo) else None, hi if np.isfinite(hi) else None)
               for lo, hi in zip(pb.lb, pb.ub, strict=True)]
+    last = {"x": x0, "iteration": 0}
+
+    def report(xk: np.ndarray) -> None:
+        # SciPy calls this after each major iteration (the point is already evaluated).
+        ev_k = at(np.asarray(xk, dtype=float))
+        last["iteration"] += 1
+        opts.callback(_progress(last["iteration"], ev_k, last["x"]))
+        last["x"] = ev_k.x.copy()
+
+    if opts.callback is not None:
+        opts.callback(_progress(0, at(x0), x0))
     raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
                    bounds=bounds, constraints=constraints,
+                   callback=report if opts.callback is not None else None,
                    options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.tolerance})
 
     ev = at(raw.x)
@@ -113,3 +126,13 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
                      max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
                      cpu_time=time.process_time() - cpu_start,
                      history=(), message=str(raw.message), n_evaluations=n_evaluations)
+
+
+def _progress(iteration: int, ev: Evaluation, previous: np.ndarray) -> IterationInfo:
+    """A progress record for SLSQP: SciPy exposes no multipliers, penalty or QP counts
+    during the run, so those fields are ``nan`` / 0 (the KKT residual is measured once, at
+    the end)."""
+    return IterationInfo(iteration=iteration, f=ev.f, max_violation=ev.max_violation,
+                         step_norm=float(np.max(np.abs(ev.x - previous), initial=0.0)),
+                         kkt=float("nan"), merit=ev.f, alpha=float("nan"),
+                         penalty=float("nan"), elastic=False, qp_iterations=0, hessian="B")
