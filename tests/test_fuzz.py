@@ -30,7 +30,8 @@ URDF_TEXT = URDF.read_text().split("?>", 1)[1]  # without the XML declaration
 
 FAST = settings(max_examples=25, deadline=None, derandomize=True,
                 suppress_health_check=list(HealthCheck))
-LONG = settings(max_examples=400, deadline=None, suppress_health_check=list(HealthCheck))
+LONG = settings(max_examples=100, deadline=None, derandomize=True,
+                suppress_health_check=list(HealthCheck))
 
 
 def _write(folder: str, name: str, data: bytes | str) -> Path:

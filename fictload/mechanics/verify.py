@@ -74,6 +74,16 @@ def embed(robot: RobotModel, x: np.ndarray) -> np.ndarray:
     return out
 
 
+REPLAY_EVALUATIONS = 100_000
+"""Budget of right-hand-side evaluations for the forward-dynamics replay: about 15 times
+what a 2 s replay of the paper's 10 kN pull takes; beyond it the check fails instead of
+integrating a stiff (absurdly loaded) system for hours."""
+
+
+class _ReplayBudget(Exception):
+    """Raised inside the replay's right-hand side when the budget is spent."""
+
+
 class Verifier:
     """Runs the checks for one original model and its extension.
 
@@ -143,7 +153,13 @@ class Verifier:
             q, v, a = motion(np.array([t]))
             return dyn.torques(q, v, a)[0]
 
+        evaluations = 0
+
         def rhs(t: float, x: np.ndarray) -> np.ndarray:
+            nonlocal evaluations
+            evaluations += 1
+            if evaluations > REPLAY_EVALUATIONS:
+                raise _ReplayBudget
             q, v = x[:n], x[n:]
             # tau = M a + b + G - J^T F + T  =>  M a + b + G = tau - external - T.
             passive = dyn.split(q[None], v[None], np.zeros((1, n)))
@@ -156,11 +172,17 @@ class Verifier:
         # (multiple shooting) and report the worst end-of-interval error.
         edges = np.linspace(0.0, duration, segments + 1)
         q_ref, v_ref, _ = motion(edges)
-        worst, evaluations = 0.0, 0
+        worst = 0.0
         for k in range(segments):
-            sol = solve_ivp(rhs, (edges[k], edges[k + 1]), np.concatenate([q_ref[k], v_ref[k]]),
-                            method="DOP853", rtol=1e-11, atol=1e-11)
-            evaluations += sol.nfev
+            try:
+                sol = solve_ivp(rhs, (edges[k], edges[k + 1]),
+                                np.concatenate([q_ref[k], v_ref[k]]),
+                                method="DOP853", rtol=1e-11, atol=1e-11)
+            except _ReplayBudget:
+                return Check("replay", False, float("inf"), 1e-6, "rad",
+                             f"stopped after {REPLAY_EVALUATIONS} evaluations on "
+                             f"[{edges[k]:g}, {edges[k + 1]:g}] s: the forward dynamics are "
+                             "too stiff to integrate at rtol 1e-11 (extreme loads?)")
             if not sol.success:
                 return Check("replay", False, float("inf"), 1e-6, "rad",
                              f"integrator failed on [{edges[k]:g}, {edges[k + 1]:g}] s: "
