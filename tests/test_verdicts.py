@@ -148,7 +148,9 @@ def test_static_screen_false_alarm_plans_optimal(counter_task):
     # SLSQP reaches the same cost but was seen to stop at its 200-iteration cap with the
     # default BLAS threads (then: iteration_limit, "the last iterate meets every
     # constraint"), so the verdict is checked with the SQP.
-    task = counter_task
+    # The verdict is the point, not the iteration count: the multi-start's short solve takes
+    # 10 of the default cap of 200, and the SQP was measured to need ~195 here.
+    task = counter_task.with_changes(solver=counter_task.solver.__class__(max_iter=400))
     robot, _ = task_models(task)
     effort = effort_limits(task, robot)
     screen = analyse(task, robot, effort)

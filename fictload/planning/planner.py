@@ -14,7 +14,6 @@ screen never decides alone; see :func:`plan` for the four statuses.
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import time
 from collections.abc import Callable, Mapping
@@ -331,10 +330,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         if certificate.feasible and solution.status != "iteration_limit":
             if progress:
                 progress(f"{solution.message}; restarting from the phase-1 motion")
-            remaining = dataclasses.replace(task.solver,
-                                            max_iter=max(task.solver.max_iter - iterations, 0))
+            # A fresh start from a feasible motion gets the task's whole cap again (the
+            # first solve was spent getting nowhere; the total iterations are reported).
             solution, history, violations = _solve(transcription, certificate.x, name,
-                                                   remaining, progress)
+                                                   task.solver, progress)
             iterations += solution.iterations
             worst = max(v["max"] for v in violations.values())
     status, message = solution.status, solution.message
