@@ -1,4 +1,4 @@
-"""DH table -> URDF conversion, built on yourdfpy's model classes.
+"""DH table -> URDF conversion: the URDF XML written directly (lxml), no URDF object model.
 
 Naming (docs/conventions.md):
 
@@ -15,49 +15,113 @@ Naming (docs/conventions.md):
 Links carry visual geometry only (:mod:`fictload.robot.visuals`: capsules along the DH legs,
 joint markers), no collision geometry. The URDF carries no gravity; the table's gravity is
 written in a comment and applied to the Pinocchio model by :mod:`fictload.robot.model`.
+
+The text is what yourdfpy's writer gave for the same model, element for element and number
+for number (``str`` of each float; roll-pitch-yaw by the static-xyz Euler extraction), so
+files written by earlier versions stay byte-identical; it is written here because building
+yourdfpy's classes imports its mesh stack (trimesh, networkx), about half a second at the
+start of every ``fictload plan`` of a DH model.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 from lxml import etree
 
 from ..exceptions import ConversionError
 from ..files import write_text_atomic
-from .dh import DHTable, rot_x, rot_z, row_transform, trans
+from .dh import DHJoint, DHTable, rot_x, rot_z, row_transform, trans
 from .fictitious import reporting_offset, site_parent_link
 from .urdf_metadata import RecordedConstraint, add_constraint_elements
-from .visuals import table_visuals
+from .visuals import Visual, table_visuals
 
 UNLIMITED = 1e9
 """Effort [N m or N] and velocity written when the table gives none: URDF requires both."""
 
-
-def _inertial(mass: float, com: np.ndarray, inertia: np.ndarray) -> yourdfpy.Inertial | None:
-    if mass == 0.0 and not np.any(inertia):
-        return None
-    origin = np.eye(4)
-    origin[:3, 3] = com
-    return yourdfpy.Inertial(origin=origin, mass=float(mass), inertia=np.array(inertia))
+_EPS = np.finfo(float).eps * 4.0  # below it, the pitch is +/-90 degrees (gimbal lock)
+_Z = np.array([0.0, 0.0, 1.0])
 
 
-def _limit(lower: float, upper: float, effort: float | None, velocity: float | None):
-    return yourdfpy.Limit(effort=float(effort) if effort is not None else UNLIMITED,
-                          velocity=float(velocity) if velocity is not None else UNLIMITED,
-                          lower=float(lower), upper=float(upper))
+def _numbers(values) -> str:
+    return " ".join(map(str, values))
 
 
-def _fixed(name: str, parent: str, child: str, origin: np.ndarray) -> yourdfpy.Joint:
-    return yourdfpy.Joint(name=name, type="fixed", parent=parent, child=child, origin=origin)
+def rpy(pose: np.ndarray) -> tuple[float, float, float]:
+    """URDF roll, pitch, yaw [rad] of a pose (4, 4): ``R = Rz(yaw) Ry(pitch) Rx(roll)``;
+    at gimbal lock the yaw is 0."""
+    M = np.asarray(pose, dtype=np.float64)[:3, :3]
+    cy = np.sqrt(M[0, 0] * M[0, 0] + M[1, 0] * M[1, 0])
+    if cy > _EPS:
+        return np.arctan2(M[2, 1], M[2, 2]), np.arctan2(-M[2, 0], cy), np.arctan2(M[1, 0],
+                                                                                M[0, 0])
+    return np.arctan2(-M[1, 2], M[1, 1]), np.arctan2(-M[2, 0], cy), 0.0
 
 
-def table_to_robot(table: DHTable) -> yourdfpy.Robot:
-    """Build the yourdfpy ``Robot`` of a DH table (see module docstring for names)."""
-    links = [yourdfpy.Link(name="world"), yourdfpy.Link(name="base_link")]
-    joints = [_fixed("base_joint", "world", "base_link", np.array(table.base))]
+def _origin(parent: etree._Element, pose: np.ndarray) -> None:
+    etree.SubElement(parent, "origin", attrib={"xyz": _numbers(np.asarray(pose)[:3, 3]),
+                                               "rpy": _numbers(rpy(pose))})
+
+
+@dataclass(frozen=True, eq=False)
+class _Joint:
+    """One URDF joint as written: fixed (no axis, limit or dynamics) or movable."""
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: np.ndarray
+    limit: dict[str, float] | None = None
+    dynamics: dict[str, float] | None = None
+
+    def write(self, robot: etree._Element) -> None:
+        element = etree.SubElement(robot, "joint", attrib={"name": self.name, "type": self.type})
+        etree.SubElement(element, "parent", attrib={"link": self.parent})
+        etree.SubElement(element, "child", attrib={"link": self.child})
+        _origin(element, self.origin)
+        if self.type == "fixed":
+            return
+        etree.SubElement(element, "axis", attrib={"xyz": _numbers(_Z)})
+        etree.SubElement(element, "limit", attrib={k: str(v) for k, v in self.limit.items()})
+        if self.dynamics is not None:
+            etree.SubElement(element, "dynamics",
+                             attrib={k: str(v) for k, v in self.dynamics.items()})
+
+
+def _write_link(robot: etree._Element, name: str, visuals: list[Visual],
+                body: DHJoint | None = None) -> None:
+    """A ``<link>``: the inertial of DH row ``body`` (if it has mass), then its visuals."""
+    element = etree.SubElement(robot, "link", attrib={"name": name})
+    if body is not None and (body.mass != 0.0 or np.any(body.inertia)):
+        inertial = etree.SubElement(element, "inertial")
+        _origin(inertial, trans(*body.com))
+        etree.SubElement(inertial, "mass", attrib={"value": str(float(body.mass))})
+        inertia = np.array(body.inertia)
+        etree.SubElement(inertial, "inertia", attrib={
+            key: str(inertia[i, j]) for key, (i, j) in
+            (("ixx", (0, 0)), ("ixy", (0, 1)), ("ixz", (0, 2)), ("iyy", (1, 1)),
+             ("iyz", (1, 2)), ("izz", (2, 2)))})
+    for visual in visuals:
+        tag = etree.SubElement(element, "visual", attrib={"name": visual.name})
+        geometry = etree.SubElement(tag, "geometry")
+        if visual.shape == "box":
+            etree.SubElement(geometry, "box", attrib={"size": _numbers(visual.size)})
+        else:
+            keys = ("radius", "length")[:len(visual.size)]
+            etree.SubElement(geometry, visual.shape,
+                             attrib={k: str(v) for k, v in zip(keys, visual.size, strict=True)})
+        _origin(tag, visual.origin)
+        material = etree.SubElement(tag, "material", attrib={"name": visual.material.name})
+        etree.SubElement(material, "color", attrib={"rgba": _numbers(visual.material.rgba)})
+
+
+def table_to_xml(table: DHTable) -> etree._Element:
+    """The ``<robot>`` element of a DH table (see module docstring for names)."""
+    links: list[tuple[str, DHJoint | None]] = [("world", None), ("base_link", None)]
+    joints = [_Joint("base_joint", "fixed", "world", "base_link", np.array(table.base))]
     parent = "base_link"
     used = {"world", "base_link", "tool"}
     used_joints = {"base_joint", "tool_joint"}
@@ -72,37 +136,37 @@ def table_to_robot(table: DHTable) -> yourdfpy.Robot:
         link = table.link_name(row)
         claim(used, link, "link", joint.name)
         claim(used_joints, joint.name, "joint", joint.name)
-        body = yourdfpy.Link(name=link, inertial=_inertial(joint.mass, joint.com,
-                                                           joint.inertia))
-        limit = _limit(joint.lower, joint.upper, joint.effort, joint.velocity)
-        dynamics = (yourdfpy.Dynamics(damping=joint.damping, friction=joint.coulomb)
+        limit = {"effort": float(joint.effort) if joint.effort is not None else UNLIMITED,
+                 "velocity": float(joint.velocity) if joint.velocity is not None else UNLIMITED,
+                 "lower": float(joint.lower), "upper": float(joint.upper)}
+        dynamics = ({"damping": joint.damping, "friction": joint.coulomb}
                     if joint.damping or joint.coulomb else None)
         if table.convention == "standard":
             axis_link = f"{joint.name}_axis"
             claim(used, axis_link, "link", joint.name)
             claim(used_joints, f"{joint.name}_dh", "joint", joint.name)
-            links += [yourdfpy.Link(name=axis_link), body]
+            links += [(axis_link, None), (link, joint)]
             joints += [
-                yourdfpy.Joint(name=joint.name, type=joint.type, parent=parent,
-                               child=axis_link, origin=rot_z(joint.theta) @ trans(z=joint.d),
-                               axis=np.array([0.0, 0.0, 1.0]), limit=limit,
-                               dynamics=dynamics),
-                _fixed(f"{joint.name}_dh", axis_link, link,
+                _Joint(joint.name, joint.type, parent, axis_link,
+                       rot_z(joint.theta) @ trans(z=joint.d), limit, dynamics),
+                _Joint(f"{joint.name}_dh", "fixed", axis_link, link,
                        trans(x=joint.a) @ rot_x(joint.alpha)),
             ]
         else:
-            links.append(body)
-            joints.append(yourdfpy.Joint(
-                name=joint.name, type=joint.type, parent=parent, child=link,
-                origin=row_transform("modified", joint.theta, joint.d, joint.a, joint.alpha),
-                axis=np.array([0.0, 0.0, 1.0]), limit=limit, dynamics=dynamics))
+            links.append((link, joint))
+            joints.append(_Joint(joint.name, joint.type, parent, link,
+                                 row_transform("modified", joint.theta, joint.d, joint.a,
+                                               joint.alpha), limit, dynamics))
         parent = link
-    links.append(yourdfpy.Link(name="tool"))
-    joints.append(_fixed("tool_joint", parent, "tool", np.array(table.tool)))
+    links.append(("tool", None))
+    joints.append(_Joint("tool_joint", "fixed", parent, "tool", np.array(table.tool)))
     visuals = table_visuals(table)
-    for link in links:
-        link.visuals = visuals.get(link.name, [])
-    return yourdfpy.Robot(name=table.name, links=links, joints=joints)
+    robot = etree.Element("robot", attrib={"name": table.name})
+    for name, body in links:
+        _write_link(robot, name, visuals.get(name, []), body)
+    for joint in joints:
+        joint.write(robot)
+    return robot
 
 
 def _header(table: DHTable) -> list[str]:
@@ -124,10 +188,7 @@ def _header(table: DHTable) -> list[str]:
 
 def table_to_urdf_string(table: DHTable) -> str:
     """URDF text of a DH table, with the gravity and fictitious map in comments."""
-    urdf = yourdfpy.URDF(robot=table_to_robot(table), build_scene_graph=False,
-                         load_meshes=False)
-    tree = urdf.write_xml()
-    root = tree.getroot()
+    root = table_to_xml(table)
     for i, line in enumerate(_header(table)):
         root.insert(i, etree.Comment(line.replace("--", "- -")))
     add_constraint_elements(root, {
@@ -136,9 +197,8 @@ def table_to_urdf_string(table: DHTable) -> str:
             site_parent_link(table, j.constraint.joint),
             reporting_offset(table.convention, table.joints[table.index(j.constraint.joint)]))
         for j in table.joints if j.constraint is not None})
-    text = etree.tostring(tree, pretty_print=True, xml_declaration=True,
+    return etree.tostring(etree.ElementTree(root), pretty_print=True, xml_declaration=True,
                           encoding="utf-8").decode()
-    return text
 
 
 def write_urdf(table: DHTable, path: str | Path) -> Path:

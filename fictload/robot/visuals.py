@@ -21,8 +21,9 @@ modified DH the ``a`` leg is fixed in the parent link and the ``d`` leg in the r
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import yourdfpy
 
 from .dh import DHTable
 
@@ -43,8 +44,36 @@ JOINT_RGBA = (0.93, 0.55, 0.16, 1.0)
 _EPS = 1e-9
 
 
-def _material(name: str, rgba: tuple[float, ...]) -> yourdfpy.Material:
-    return yourdfpy.Material(name=name, color=yourdfpy.Color(rgba=np.array(rgba)))
+@dataclass(frozen=True)
+class Material:
+    """A named colour (URDF ``<material>``).
+
+    Attributes:
+        name: Material name.
+        rgba: Red, green, blue, alpha in [0, 1].
+    """
+
+    name: str
+    rgba: tuple[float, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Visual:
+    """One URDF ``<visual>``: a primitive shape at a pose in its link's frame.
+
+    Attributes:
+        name: Visual name.
+        origin: Pose of the shape in the link frame, shape (4, 4).
+        shape: ``"cylinder"`` (along its z), ``"sphere"`` or ``"box"``.
+        size: ``(radius, length)``, ``(radius,)`` or ``(x, y, z)`` [m] by shape.
+        material: Its colour.
+    """
+
+    name: str
+    origin: np.ndarray
+    shape: str
+    size: tuple[float, ...]
+    material: Material
 
 
 def _along(start: np.ndarray, end: np.ndarray) -> np.ndarray:
@@ -66,16 +95,11 @@ def _at(point: np.ndarray) -> np.ndarray:
 
 
 def _capsule(name: str, start: np.ndarray, end: np.ndarray, radius: float,
-             material: yourdfpy.Material) -> list[yourdfpy.Visual]:
+             material: Material) -> list[Visual]:
     length = float(np.linalg.norm(end - start))
-    cylinder = yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=radius, length=length))
-    sphere = yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=radius))
-    return [yourdfpy.Visual(name=f"{name}_body", origin=_along(start, end), geometry=cylinder,
-                            material=material),
-            yourdfpy.Visual(name=f"{name}_end0", origin=_at(start), geometry=sphere,
-                            material=material),
-            yourdfpy.Visual(name=f"{name}_end1", origin=_at(end), geometry=sphere,
-                            material=material)]
+    return [Visual(f"{name}_body", _along(start, end), "cylinder", (radius, length), material),
+            Visual(f"{name}_end0", _at(start), "sphere", (radius,), material),
+            Visual(f"{name}_end1", _at(end), "sphere", (radius,), material)]
 
 
 def reach(table: DHTable) -> float:
@@ -107,12 +131,12 @@ def _touching(table: DHTable, radii: list[float], row: int) -> list[float]:
     return before + after or [radii[row]]
 
 
-def table_visuals(table: DHTable) -> dict[str, list[yourdfpy.Visual]]:
-    """Visuals per URDF link name of :func:`fictload.robot.urdf.table_to_robot`."""
+def table_visuals(table: DHTable) -> dict[str, list[Visual]]:
+    """Visuals per URDF link name of :func:`fictload.robot.urdf.table_to_urdf_string`."""
     scale = reach(table)
-    link_mat = _material("fictload_link", LINK_RGBA)
-    joint_mat = _material("fictload_joint", JOINT_RGBA)
-    out: dict[str, list[yourdfpy.Visual]] = {}
+    link_mat = Material("fictload_link", LINK_RGBA)
+    joint_mat = Material("fictload_joint", JOINT_RGBA)
+    out: dict[str, list[Visual]] = {}
     standard = table.convention == "standard"
     origins = _axis_origins(table)
     radii = []
@@ -148,13 +172,11 @@ def table_visuals(table: DHTable) -> dict[str, list[yourdfpy.Visual]]:
         pose = _at(np.array([0.0, 0.0, -joint.d]) if standard else np.zeros(3))
         link = f"{joint.name}_axis" if standard else table.link_name(row)
         if joint.type == "prismatic":
-            geometry = yourdfpy.Geometry(box=yourdfpy.Box(size=np.array([size, size, 3 * size])))
+            shape, dims = "box", (size, size, 3 * size)
         elif shared:
-            geometry = yourdfpy.Geometry(sphere=yourdfpy.Sphere(radius=size))
+            shape, dims = "sphere", (size,)
         else:
-            geometry = yourdfpy.Geometry(cylinder=yourdfpy.Cylinder(radius=size,
-                                                                    length=2.2 * size))
-        out.setdefault(link, []).append(yourdfpy.Visual(name=f"{joint.name}_joint",
-                                                        origin=pose, geometry=geometry,
-                                                        material=joint_mat))
+            shape, dims = "cylinder", (size, 2.2 * size)
+        out.setdefault(link, []).append(Visual(f"{joint.name}_joint", pose, shape, dims,
+                                               joint_mat))
     return out
