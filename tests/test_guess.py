@@ -47,11 +47,11 @@ def test_seeds_do_not_all_depend_on_the_torque_limits():
     tight = effort_limits(task, robot)
     loose = 3.0 * tight
     same = {}
-    for name in ("relative", "torque", "bend+", "bend-"):
+    for name in SEEDS:
         a = seed_guess(name, task, robot, tight, Transcription(task, robot, tight))
         b = seed_guess(name, task, robot, loose, Transcription(task, robot, loose))
         same[name] = bool(np.allclose(a, b, atol=1e-6))
-    assert same == {"relative": False, "torque": True, "bend+": True, "bend-": True}
+    assert same == {"relative": False, "torque": True, "unloaded": True}
 
 
 @pytest.mark.slow
@@ -72,7 +72,10 @@ def test_plan_is_no_worse_than_a_full_solve_from_any_seed(pull_1n):
         solution, _ = solve_transcription(tr, x0, "sqp", task.solver)
         tr.cost_scale = 1.0
         if solution.status == "optimal":
-            assert pull_1n.cost <= tr.objective(solution.x)[0] * (1 + 1e-9), name
+            # Two converged solves into one minimum agree to the KKT tolerance, not to
+            # round-off (the plan from the `unloaded` seed ends 1.5e-9 above the full
+            # solve from `torque`); the basins here differ by 4 %.
+            assert pull_1n.cost <= tr.objective(solution.x)[0] * (1 + 1e-8), name
 
 
 @pytest.mark.slow

@@ -10,20 +10,33 @@ limits, because one seed alone lands in whichever local optimum its basin holds 
     Load-aware IK: the smallest static torques *relative to their limits* (the single
     seed of earlier versions).
 ``torque``
-    The smallest plain static torques ``sum tau_i^2`` (what the energy cost weighs).
-``bend+`` / ``bend-``
-    Kinematic IK branches: the posture nearest a reference with every joint after the
-    first bent by +/-0.5 rad (elbow-down and elbow-up on a planar arm).
+    The smallest plain static torques ``sum tau_i^2`` (what the energy cost weighs);
+    independent of the limits.
 ``unloaded``
-    Homotopy: the ``torque`` seed after a short solve of the task without external loads.
+    Homotopy: the ``torque`` seed after a short solve of the task without external loads;
+    independent of the limits where they do not bind.
 ``given:<name>``
     Control points handed to :func:`~fictload.planning.planner.plan` (e.g. the plan of
     a tighter task).
 
-Each seed gets a short solve (a twentieth of the iteration cap, at least 5, at most half of
-it); the best of them (the cheapest of those within ten tolerances of every bound, else
-the least violating) is where the full solve starts. Postures are followed along the path
-by continuation (each sample starts from the previous one).
+Kinematic IK branches (postures nearest a reference bent by +/-0.5 rad, elbow-down and
+elbow-up) were seeds too and never won: after their short solves they stood 46 % and 9 %
+above the winner on the 3R 1 N task, 100 % and 33 % on the human energy task, and on the
+3R 10 kN task (joint-1 limit 8700) the elbow-down branch's full solve stopped at its cap
+4.1 times costlier; the elbow-up one was the slowest seed to construct on the 3R tasks.
+
+Every seed's start is evaluated first (cost and largest violation); a start that meets
+every constraint to the solver's tolerance and costs :data:`DOMINATED` less than an
+infeasible one dominates it, and the dominated seed gets no short solve (reported as
+``skipped``, with its start's cost). The others get a short solve (a twentieth of the
+iteration cap, at least 5, at most half of it); the best of them (the cheapest of those
+within ten tolerances of every bound, else the least violating) is where the full solve
+starts, and its short solve's iterations count toward the task's cap.
+
+Time: constructing the seeds (inverse kinematics, static optima) is setup; every short
+solve, including the ``unloaded`` seed's solve of the task without loads, is solver time
+(:attr:`SeedOutcome.build_time` / :attr:`SeedOutcome.solve_time`). Postures are followed
+along the path by continuation (each sample starts from the previous one).
 """
 
 from __future__ import annotations
@@ -43,12 +56,14 @@ from .nlp import solve_transcription
 from .task import SolverOptions, Task
 from .transcription import Transcription
 
-BEND = 0.5  # [rad] reference bend of the kinematic branches
 # Largest scaled violation (1 = one tolerance beyond a bound) for a short solve to rank by
 # its cost. After 10 iterations on the human metabolic task every SLSQP seed is 1.1-7.7
 # tolerances off the 1 mm path tube; ranking by violation there (as with a threshold of
 # 1e-3 or 1) let an expensive seed win: 224.9 instead of 210.1 after 200 iterations.
 FEASIBLE = 10.0
+# A start that meets every constraint (to the solver's tolerance) and costs this fraction less
+# than an infeasible start dominates it: that seed gets no short solve.
+DOMINATED = 0.01
 
 
 @dataclass(frozen=True)
@@ -61,7 +76,10 @@ class SeedOutcome:
         violation: Largest scaled constraint violation there.
         iterations: Iterations of the short solve.
         status: The short solve's status.
-        time: Seed construction + short solve wall time [s].
+        build_time: Wall time to construct the seed [s]: inverse kinematics and static
+            optima along the path (setup).
+        solve_time: Wall time of its solver iterations [s]: the short solve, and for
+            ``unloaded`` also the short solve of the unloaded task (solve, not setup).
     """
 
     name: str
@@ -69,7 +87,8 @@ class SeedOutcome:
     violation: float
     iterations: int
     status: str
-    time: float
+    build_time: float
+    solve_time: float
 
     def as_dict(self) -> dict[str, object]:
         """For ``summary.json``."""
@@ -85,12 +104,17 @@ class Start:
         seed: Name of the winning seed.
         seeds: Every seed's outcome, in the order tried.
         iterations: Iterations the winner's short solve took to reach x.
+        build_time: Construction of every seed [s] (setup).
+        solve_time: Every seed's short solve(s) [s] (solver iterations, reported with the
+            solve).
     """
 
     x: np.ndarray
     seed: str
     seeds: tuple[SeedOutcome, ...] = ()
     iterations: int = 0
+    build_time: float = 0.0
+    solve_time: float = 0.0
 
     def budget(self, options: SolverOptions) -> SolverOptions:
         """The full solve's options: the task's cap less the winner's short solve, so
@@ -110,50 +134,108 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
         transcription: The task's transcription (its ``cost_scale`` is left at 1).
         solver: Back end of the short solves (``sqp`` or ``slsqp``).
         given: Extra seeds: full control points (nc, nv) by name.
-        progress: Called with one line per seed.
+        progress: Called with one line per seed (and per stage of a long construction).
     """
     if isinstance(task.initial_guess, dict) and not given:
-        return Start(initial_guess(task, robot, effort, transcription), "given")
-    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
-    builders: list[tuple[str, Callable[[], np.ndarray]]] = []
-    if isinstance(task.initial_guess, dict):
-        builders.append(("start_end", lambda: initial_guess(task, robot, effort,
-                                                            transcription)))
-    else:
-        builders += [(name, lambda name=name: seed_guess(name, task, robot, effort,
-                                                         transcription, solver, built))
-                     for name in SEEDS]
-    lower, upper = transcription.bounds()
-    for name, P in (given or {}).items():
-        x = np.clip(transcription.vector(np.asarray(P, dtype=float)), lower, upper)
-        builders.append((f"given:{name}", lambda x=x: x))
-    outcomes, ends, starts = [], [], []
-    built: dict[str, np.ndarray] = {}
-    for k, (name, build) in enumerate(builders):
         started = time.perf_counter()
+        x = initial_guess(task, robot, effort, transcription)
+        return Start(x, "given", build_time=time.perf_counter() - started)
+    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
+    names = ["start_end"] if isinstance(task.initial_guess, dict) else list(SEEDS)
+    lower, upper = transcription.bounds()
+    extra = {f"given:{name}": np.clip(transcription.vector(np.asarray(P, dtype=float)),
+                                      lower, upper) for name, P in (given or {}).items()}
+    names += list(extra)
+    built: dict[str, np.ndarray] = {}
+    seeds: list[tuple[str, np.ndarray, float, float]] = []  # name, x0, build, homotopy [s]
+    for name in names:
+        say = (lambda line, name=name: progress(f"seed {name}: {line}")) if progress else None
+        started = time.perf_counter()
+        homotopy = 0.0
         try:
-            x0 = built[name] = build()
+            if name in extra:
+                x0 = extra[name]
+            elif name == "start_end":
+                x0 = initial_guess(task, robot, effort, transcription)
+            elif name == "unloaded":
+                # Its construction is a solve (of the task without loads): solver time.
+                torque = built.get("torque")
+                if torque is None:
+                    torque = seed_guess("torque", task, robot, effort, transcription,
+                                        progress=say)
+                built_at = time.perf_counter()
+                x0 = _unloaded(task, robot, effort, torque, solver, say)
+                homotopy = time.perf_counter() - built_at
+            else:
+                x0 = seed_guess(name, task, robot, effort, transcription, solver, built,
+                                progress=say)
         except TaskError:
             if name == "relative":
                 raise  # the one seed earlier versions had: its error names the point
             continue
-        if any(np.allclose(x0, other, rtol=0, atol=1e-9) for other in starts):
-            continue  # the same start as an earlier seed
-        starts.append(x0)
-        result = _short_solve(transcription, x0, solver, short)
-        outcome = SeedOutcome(name=name, cost=result[1], violation=result[2],
-                              iterations=result[3], status=result[4],
-                              time=time.perf_counter() - started)
+        built[name] = x0
+        if not any(np.allclose(x0, other[1], rtol=0, atol=1e-9) for other in seeds):
+            seeds.append((name, x0, time.perf_counter() - started - homotopy, homotopy))
+    # Every start's cost and violation before any short solve: a start that is feasible and
+    # clearly cheaper than an infeasible one makes that one's short solve needless.
+    tolerance = 10 * task.solver.feasibility
+    at_start = [(float(transcription.objective(x0)[0]), transcription.max_violation(x0))
+                for _, x0, _, _ in seeds]
+    outcomes, ends = [], []
+    for k, ((name, x0, build, homotopy), (cost, violation)) in enumerate(
+            zip(seeds, at_start, strict=True)):
+        better = [other for other, (c, v) in zip(seeds, at_start, strict=True)
+                  if v <= tolerance < violation and c < (1 - DOMINATED) * cost]
+        if better:
+            outcome = SeedOutcome(name=name, cost=cost, violation=violation, iterations=0,
+                                  status=f"skipped: start dominated by {better[0][0]}'s",
+                                  build_time=build, solve_time=homotopy)
+            end = x0
+        else:
+            solving = time.perf_counter()
+            say = (lambda line, name=name: progress(f"seed {name}: {line}")) if progress else None
+            end, cost, violation, iterations, status = _short_solve(
+                transcription, x0, solver, short, _throttled(say))
+            outcome = SeedOutcome(name=name, cost=cost, violation=violation,
+                                  iterations=iterations, status=status, build_time=build,
+                                  solve_time=time.perf_counter() - solving + homotopy)
         outcomes.append(outcome)
-        ends.append(result[0])
+        ends.append(end)
         if progress:
-            progress(f"seed {k + 1}/{len(builders)} {name}: cost {outcome.cost:.6g}, "
-                     f"violation {outcome.violation:.1e} after {outcome.iterations} "
-                     f"{solver} iterations ({outcome.time:.1f} s)")
-    best = min(range(len(outcomes)), key=lambda i: _rank(outcomes[i]))
+            progress(f"seed {k + 1}/{len(seeds)} {name}: cost {outcome.cost:.6g}, violation "
+                     f"{outcome.violation:.1e} after {outcome.iterations} {solver} iterations"
+                     f" ({outcome.status}; built in {outcome.build_time:.2g} s, solved in "
+                     f"{outcome.solve_time:.2g} s)")
+    best = min((i for i, o in enumerate(outcomes) if not o.status.startswith("skipped")),
+               key=lambda i: _rank(outcomes[i]))
     if progress:
         progress(f"multi-start: continuing from seed {outcomes[best].name}")
-    return Start(ends[best], outcomes[best].name, tuple(outcomes), outcomes[best].iterations)
+    return Start(ends[best], outcomes[best].name, tuple(outcomes), outcomes[best].iterations,
+                 build_time=sum(o.build_time for o in outcomes),
+                 solve_time=sum(o.solve_time for o in outcomes))
+
+
+def _throttled(progress: Callable[[str], None] | None, interval: float = 1.0
+               ) -> Callable[[str], None] | None:
+    """``progress`` for a short solve's iteration lines: at most one a second (and the
+    column header before the first), so that a quick solve stays quiet."""
+    if progress is None:
+        return None
+    state = {"header": None, "sent": False, "last": time.perf_counter()}
+
+    def forward(line: str) -> None:
+        if "iter" in line.split()[:2]:
+            state["header"], state["sent"] = line, False
+            return
+        now = time.perf_counter()
+        if now - state["last"] < interval:
+            return
+        if not state["sent"] and state["header"] is not None:
+            progress(state["header"])
+            state["sent"] = True
+        progress(line)
+        state["last"] = now
+    return forward
 
 
 def short_iterations(task: Task) -> int:
@@ -169,12 +251,13 @@ def _rank(outcome: SeedOutcome) -> tuple[bool, float]:
 
 
 def _short_solve(transcription: Transcription, x0: np.ndarray, solver: str,
-                 options: SolverOptions) -> tuple[np.ndarray, float, float, int, str]:
+                 options: SolverOptions, progress: Callable[[str], None] | None = None
+                 ) -> tuple[np.ndarray, float, float, int, str]:
     """A few iterations from x0: (end point, unscaled cost, violation, iterations, status)."""
     transcription.cost_scale = 1.0
     transcription.cost_scale = 1.0 / max(transcription.objective(x0)[0], 1e-12)
     try:
-        solution, _ = solve_transcription(transcription, x0, solver, options, None)
+        solution, _ = solve_transcription(transcription, x0, solver, options, progress)
     finally:
         transcription.cost_scale = 1.0
     x = solution.x
@@ -182,12 +265,13 @@ def _short_solve(transcription: Transcription, x0: np.ndarray, solver: str,
             solution.iterations, solution.status)
 
 
-SEEDS = ("relative", "torque", "bend+", "bend-", "unloaded")
+SEEDS = ("relative", "torque", "unloaded")
 
 
 def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
                transcription: Transcription, solver: str = "sqp",
-               built: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+               built: Mapping[str, np.ndarray] | None = None,
+               progress: Callable[[str], None] | None = None) -> np.ndarray:
     """The free vector x of one ``auto`` seed (module docstring).
 
     Args:
@@ -195,46 +279,41 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         task, robot, effort, transcription: The task's.
         solver: Back end of the ``unloaded`` seed's short solve.
         built: Seeds already built (``unloaded`` starts from ``torque``'s).
+        progress: Called with a line every few path samples.
 
     Raises:
         TaskError: A path point no posture of this seed's kind reaches.
+        ValueError: An unknown seed name.
     """
+    if name not in SEEDS:
+        raise ValueError(f"unknown seed {name!r}; the seeds are {', '.join(SEEDS)}")
     if task.path is None or task.end_effector is None:
         raise TaskError(f"{task.source}: initial_guess: auto needs a path; give "
                         "{start: [...], end: [...]}")
     if name == "relative":
-        return initial_guess(task, robot, effort, transcription)
+        return initial_guess(task, robot, effort, transcription, progress)
     if name == "unloaded":
         start = (built or {}).get("torque")
         if start is None:
-            start = seed_guess("torque", task, robot, effort, transcription)
-        return _unloaded(task, robot, effort, start, solver)
+            start = seed_guess("torque", task, robot, effort, transcription,
+                               progress=progress)
+        return _unloaded(task, robot, effort, start, solver, progress)
     statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
                              effort)
-    if name == "torque":
-        tau0 = np.abs(statics.static_torque(statics.seeds(1)[0])[0])
-        scale = max(float(tau0.max()), 1.0)
+    tau0 = np.abs(statics.static_torque(statics.seeds(1)[0])[0])
+    scale = max(float(tau0.max()), 1.0)
 
-        def cost(q):
-            tau, dtau = statics.static_torque(q)
-            return float(tau @ tau) / scale**2, 2.0 * (tau / scale**2) @ dtau
-        starts = statics.seeds(8)
-    else:
-        sign = 1.0 if name == "bend+" else -1.0
-        reference = np.full(len(statics.real), sign * BEND)
-        reference[0] = 0.0
-        reference = np.clip(reference, statics.lower, statics.upper)
-
-        def cost(q):
-            diff = q - reference
-            return float(diff @ diff), 2.0 * diff
-        starts = [reference]
-    q = _follow_path(statics, transcription, cost, starts, task)
+    def cost(q):
+        tau, dtau = statics.static_torque(q)
+        return float(tau @ tau) / scale**2, 2.0 * (tau / scale**2) @ dtau
+    starts = statics.seeds(8)
+    q = _follow_path(statics, transcription, cost, starts, task, progress)
     return _fitted(transcription, robot, q)
 
 
 def _follow_path(statics: StaticAnalysis, transcription: Transcription, cost,
-                 starts: list[np.ndarray], task: Task, smoothness: float = 1e-3
+                 starts: list[np.ndarray], task: Task,
+                 progress: Callable[[str], None] | None = None, smoothness: float = 1e-3
                  ) -> np.ndarray:
     """Postures (N, n_real) minimising ``cost`` on every path point, by continuation."""
     points = transcription.path_points
@@ -248,7 +327,16 @@ def _follow_path(statics: StaticAnalysis, transcription: Transcription, cost,
                             f"t = {transcription.times[k]:.3g} s is out of reach of "
                             f"'{task.end_effector}'")
         out[k] = previous = found
+        _report(progress, k, transcription)
     return out
+
+
+def _report(progress: Callable[[str], None] | None, k: int,
+            transcription: Transcription) -> None:
+    """A progress line every tenth path sample of an inverse-kinematics sweep."""
+    last = len(transcription.times) - 1
+    if progress and (k % 10 == 0 or k == last):
+        progress(f"inverse kinematics {k + 1}/{last + 1} (t = {transcription.times[k]:.3g} s)")
 
 
 def _posture(statics: StaticAnalysis, target: np.ndarray, cost, starts, previous,
@@ -288,20 +376,23 @@ def _fitted(transcription: Transcription, robot: RobotModel, q: np.ndarray) -> n
 
 
 def _unloaded(task: Task, robot: RobotModel, effort: np.ndarray, x0: np.ndarray,
-              solver: str) -> np.ndarray:
+              solver: str, progress: Callable[[str], None] | None = None) -> np.ndarray:
     """x0 after a short solve of the task without external loads (a homotopy start)."""
     unloaded = Transcription(task.with_changes(loads=()), robot, effort)
     short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
-    return _short_solve(unloaded, x0, solver, short)[0]
+    say = (lambda line: progress(f"without loads: {line}")) if progress else None
+    return _short_solve(unloaded, x0, solver, short, _throttled(say))[0]
 
 
 def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
-                  transcription: Transcription) -> np.ndarray:
+                  transcription: Transcription,
+                  progress: Callable[[str], None] | None = None) -> np.ndarray:
     """Starting control points (free vector x).
 
     ``auto``: load-aware inverse kinematics at every path sample (continuation from the
     best of several starts at t = 0), then a least-squares B-spline fit honouring
     rest-to-rest; without a path, the rest-to-rest spline between given postures.
+    ``progress`` is called every tenth sample.
     """
     real = robot.real_indices
     if isinstance(task.initial_guess, dict):
@@ -329,6 +420,7 @@ def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
                                 f"t = {transcription.times[k]:.3g} s is out of reach of "
                                 f"'{task.end_effector}'")
             q[k] = previous = found
+            _report(progress, k, transcription)
     full = np.zeros((len(q), robot.nv))
     full[:, real] = q
     P = fit_control_points(transcription, full)

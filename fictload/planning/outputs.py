@@ -40,6 +40,10 @@ from .costs import cost_rate, maintenance_heat
 from .planner import PlanResult, effort_limits
 
 DENSE_POINTS = 201
+TIME_NOTE = ("wall_time_s: solver time, i.e. the multi-start's short solves "
+             "(seed_solve_time_s; their iterations are solver iterations) + the full solve + "
+             "any phase-1; setup_time_s: the model, the static screen and the seeds' "
+             "construction (inverse kinematics, static optima)")
 
 
 def report_times(result: PlanResult, dense: int = DENSE_POINTS) -> tuple[np.ndarray, list[str]]:
@@ -67,6 +71,8 @@ def summary(result: PlanResult) -> dict:
         "iterations": result.iterations,
         "wall_time_s": result.wall_time,
         "setup_time_s": result.setup_time,
+        "seed_solve_time_s": result.seed_solve_time,
+        "time_note": TIME_NOTE,
         "solver": result.solver,
         "model": str(result.task.model),
         "joints": list(result.robot.names),

@@ -90,9 +90,11 @@ class PlanResult:
         robot: The model the solve used.
         cost: Cost value (unscaled: [N^2 m^2 s] for energy, [J] for metabolic).
         iterations: Solver iterations.
-        wall_time: Solve wall time [s]: the optimisation and any phase-1 after it (or
-            before it, for a task the static screen flagged).
-        setup_time: Static screen + initial guess wall time [s].
+        wall_time: Solver wall time [s]: the multi-start's short solves (solver
+            iterations like any other; :attr:`seed_solve_time`), the full solve and any
+            phase-1 after it (or before it, for a task the static screen flagged).
+        setup_time: Wall time before any solver iteration [s]: the model, the static
+            screen and the construction of the seeds (inverse kinematics, static optima).
         solver: ``sqp`` or ``slsqp``.
         control_points: B-spline control points of every joint, shape (nc, nv).
         violations: Per constraint kind: max scaled violation, joint and time of the worst.
@@ -105,6 +107,7 @@ class PlanResult:
         seed: The initial guess the solve started from (the multi-start's winner,
             :mod:`fictload.planning.guess`).
         seeds: Every seed's short-solve outcome (empty for a given guess).
+        seed_solve_time: The seeds' short solves [s], part of ``wall_time``.
     """
 
     status: str
@@ -124,6 +127,7 @@ class PlanResult:
     phase1: Phase1Result | None = None
     seed: str = ""
     seeds: tuple[SeedOutcome, ...] = ()
+    seed_solve_time: float = 0.0
 
     @property
     def basis(self) -> BSplineBasis:
@@ -316,7 +320,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
             seeds = {**(seeds or {}), "phase1": transcription.control_points(certificate.x)}
     start = starting_point(task, robot, effort, transcription, name, seeds, progress)
     x0 = start.x
-    setup = time.perf_counter() - started - (certificate.wall_time if certificate else 0.0)
+    # The seeds' short solves are solver iterations (they count toward the cap): solve
+    # time, not setup.
+    setup = (time.perf_counter() - started - start.solve_time
+             - (certificate.wall_time if certificate else 0.0))
     solution, history, violations = _solve(transcription, x0, name,
                                            start.budget(task.solver), progress)
     iterations = start.iterations + solution.iterations
@@ -353,7 +360,7 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                       control_points=transcription.control_points(solution.x),
                       violations=violations, diagnosis=diagnosis, history=history,
                       solution=solution, phase1=certificate, seed=start.seed,
-                      seeds=start.seeds)
+                      seeds=start.seeds, seed_solve_time=start.solve_time)
 
 
 def _solve(transcription: Transcription, x0: np.ndarray, name: str, options: SolverOptions,
@@ -399,7 +406,8 @@ def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcr
                       control_points=transcription.control_points(certificate.x),
                       violations=measure_violations(transcription, certificate.x),
                       diagnosis=diagnosis, history=history or [], solution=solution,
-                      phase1=certificate, seed=start.seed, seeds=start.seeds)
+                      phase1=certificate, seed=start.seed, seeds=start.seeds,
+                      seed_solve_time=start.solve_time)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray

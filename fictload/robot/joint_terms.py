@@ -8,6 +8,7 @@ them inside the inverse dynamics.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import numpy.typing as npt
@@ -88,12 +89,12 @@ class JointTerms:
             raise ValueError(f"JointTerms.coulomb_velocity must be > 0, got {velocity}")
         object.__setattr__(self, "coulomb_velocity", velocity)
 
-    @property
+    @cached_property  # asked at every dynamics evaluation; the fields are read-only
     def is_zero(self) -> bool:
         """True if ``T`` is identically zero."""
         return not (np.any(self.damping) or np.any(self.stiffness) or np.any(self.coulomb))
 
-    @property
+    @cached_property
     def has_stiffness(self) -> bool:
         """True if any dof has a spring (then ``q`` must have nq == nv)."""
         return bool(np.any(self.stiffness))
