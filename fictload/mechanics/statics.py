@@ -237,16 +237,21 @@ class StaticAnalysis:
                            constraints=[self._equality(target),
                                         {"type": "ineq", "fun": limits, "jac": limits_jac}],
                            options={"maxiter": 300, "ftol": 1e-12})
-            q = res.x[:n]
-            tau = self.static_torque(q)[0]
-            ratio = np.where(self.limited, np.abs(tau) / self.scale, 0.0)
-            error = float(np.linalg.norm(self.position(q)[0] - target))
-            names = [self.robot.names[i] for i in self.real[ratio >= ratio.max() - 1e-4]]
-            found = Margin(margin=float(1 - ratio.max()), joint=names[0],
-                           binding=tuple(names), q=q, tau=tau, position_error=error)
-            if error < 1e-6 and (best is None or found.margin > best.margin):
+            found = self.margin_at(res.x[:n], target)
+            if found.position_error < 1e-6 and (best is None or found.margin > best.margin):
                 best = found
         return best
+
+    def margin_at(self, q: np.ndarray, target: np.ndarray) -> Margin:
+        """The static torque-limit margin of posture ``q`` (real joints), shape (n,), whose
+        end effector should be on ``target`` [m] (its distance is ``position_error``)."""
+        q = np.asarray(q, dtype=float)
+        tau = self.static_torque(q)[0]
+        ratio = np.where(self.limited, np.abs(tau) / self.scale, 0.0)
+        error = float(np.linalg.norm(self.position(q)[0] - target))
+        names = [self.robot.names[i] for i in self.real[ratio >= ratio.max() - 1e-4]]
+        return Margin(margin=float(1 - ratio.max()), joint=names[0], binding=tuple(names),
+                      q=q, tau=tau, position_error=error)
 
     def seeds(self, count: int = 8, rng_seed: int = 0) -> list[np.ndarray]:
         """Deterministic starting postures inside the joint limits."""

@@ -126,7 +126,8 @@ class Start:
 def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                    transcription: Transcription, solver: str,
                    given: Mapping[str, np.ndarray] | None = None,
-                   progress: Callable[[str], None] | None = None) -> Start:
+                   progress: Callable[[str], None] | None = None,
+                   prebuilt: Mapping[str, tuple[np.ndarray, float]] | None = None) -> Start:
     """Where the full solve starts: the given postures, or the best seed of ``auto``.
 
     Args:
@@ -135,6 +136,9 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
         solver: Back end of the short solves (``sqp`` or ``slsqp``).
         given: Extra seeds: full control points (nc, nv) by name.
         progress: Called with one line per seed (and per stage of a long construction).
+        prebuilt: Seeds of :data:`SEEDS` already constructed, by name: (free vector,
+            construction time [s]), e.g. the ``relative`` one the quick static screen
+            needed.
     """
     if isinstance(task.initial_guess, dict) and not given:
         started = time.perf_counter()
@@ -146,7 +150,7 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
     extra = {f"given:{name}": np.clip(transcription.vector(np.asarray(P, dtype=float)),
                                       lower, upper) for name, P in (given or {}).items()}
     names += list(extra)
-    built: dict[str, np.ndarray] = {}
+    built = {name: x for name, (x, _) in (prebuilt or {}).items()}
     seeds: list[tuple[str, np.ndarray, float, float]] = []  # name, x0, build, homotopy [s]
     for name in names:
         say = (lambda line, name=name: progress(f"seed {name}: {line}")) if progress else None
@@ -155,6 +159,8 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
         try:
             if name in extra:
                 x0 = extra[name]
+            elif name in built:
+                x0 = built[name]
             elif name == "start_end":
                 x0 = initial_guess(task, robot, effort, transcription)
             elif name == "unloaded":
@@ -174,8 +180,10 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                 raise  # the one seed earlier versions had: its error names the point
             continue
         built[name] = x0
+        build = time.perf_counter() - started - homotopy + (prebuilt or {}).get(name,
+                                                                               (0, 0.0))[1]
         if not any(np.allclose(x0, other[1], rtol=0, atol=1e-9) for other in seeds):
-            seeds.append((name, x0, time.perf_counter() - started - homotopy, homotopy))
+            seeds.append((name, x0, build, homotopy))
     # Every start's cost and violation before any short solve: a start that is feasible and
     # clearly cheaper than an infeasible one makes that one's short solve needless.
     tolerance = 10 * task.solver.feasibility
@@ -308,7 +316,7 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         return float(tau @ tau) / scale**2, 2.0 * (tau / scale**2) @ dtau
     starts = statics.seeds(8)
     q = _follow_path(statics, transcription, cost, starts, task, progress)
-    return _fitted(transcription, robot, q)
+    return fitted_guess(transcription, robot, q)
 
 
 def _follow_path(statics: StaticAnalysis, transcription: Transcription, cost,
@@ -367,8 +375,10 @@ def _posture(statics: StaticAnalysis, target: np.ndarray, cost, starts, previous
     return best
 
 
-def _fitted(transcription: Transcription, robot: RobotModel, q: np.ndarray) -> np.ndarray:
-    """Free vector of the B-spline fitted to real-joint postures q (N, n_real)."""
+def fitted_guess(transcription: Transcription, robot: RobotModel, q: np.ndarray
+                 ) -> np.ndarray:
+    """Free vector of the B-spline fitted to real-joint postures q (N, n_real), clipped to
+    the bounds."""
     full = np.zeros((len(q), robot.nv))
     full[:, robot.real_indices] = q
     lower, upper = transcription.bounds()
@@ -389,43 +399,52 @@ def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
                   progress: Callable[[str], None] | None = None) -> np.ndarray:
     """Starting control points (free vector x).
 
-    ``auto``: load-aware inverse kinematics at every path sample (continuation from the
-    best of several starts at t = 0), then a least-squares B-spline fit honouring
-    rest-to-rest; without a path, the rest-to-rest spline between given postures.
-    ``progress`` is called every tenth sample.
+    ``auto``: the :func:`load_aware_postures` at every path sample, then a least-squares
+    B-spline fit honouring rest-to-rest; without a path, the rest-to-rest spline between
+    given postures. ``progress`` is called every tenth sample.
     """
-    real = robot.real_indices
     if isinstance(task.initial_guess, dict):
         start = np.array(task.initial_guess["start"])
         end = np.array(task.initial_guess["end"])
         q = np.outer(1 - _smooth(transcription.times / task.duration), start) + \
             np.outer(_smooth(transcription.times / task.duration), end)
     else:
-        if task.path is None or task.end_effector is None:
-            raise TaskError(f"{task.source}: initial_guess: auto needs a path; give "
-                            "{start: [...], end: [...]}")
-        statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
-                                 effort)
-        points = transcription.path_points
-        q = np.empty((len(points), len(real)))
-        previous = None
-        for k, target in enumerate(points):
-            seeds = statics.seeds(8) if previous is None else [previous]
-            found = statics.ik(target, seeds, previous)
-            if found is None and previous is not None:
-                found = statics.ik(target, [statics.project(target, previous),
-                                            *statics.seeds(8)], previous)
-            if found is None:
-                raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                                f"t = {transcription.times[k]:.3g} s is out of reach of "
-                                f"'{task.end_effector}'")
-            q[k] = previous = found
-            _report(progress, k, transcription)
-    full = np.zeros((len(q), robot.nv))
-    full[:, real] = q
-    P = fit_control_points(transcription, full)
-    lower, upper = transcription.bounds()
-    return np.clip(transcription.vector(P), lower, upper)
+        q = load_aware_postures(task, robot, effort, transcription, progress)
+    return fitted_guess(transcription, robot, q)
+
+
+def load_aware_postures(task: Task, robot: RobotModel, effort: np.ndarray,
+                        transcription: Transcription,
+                        progress: Callable[[str], None] | None = None) -> np.ndarray:
+    """The ``relative`` seed's postures (real joints) at the path samples, shape (N, n).
+
+    Load-aware inverse kinematics (:meth:`StaticAnalysis.ik`) by continuation from the
+    best of several starts at t = 0.
+
+    Raises:
+        TaskError: No path, or a path point out of reach.
+    """
+    if task.path is None or task.end_effector is None:
+        raise TaskError(f"{task.source}: initial_guess: auto needs a path; give "
+                        "{start: [...], end: [...]}")
+    statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
+                             effort)
+    points = transcription.path_points
+    q = np.empty((len(points), len(robot.real_indices)))
+    previous = None
+    for k, target in enumerate(points):
+        seeds = statics.seeds(8) if previous is None else [previous]
+        found = statics.ik(target, seeds, previous)
+        if found is None and previous is not None:
+            found = statics.ik(target, [statics.project(target, previous),
+                                        *statics.seeds(8)], previous)
+        if found is None:
+            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
+                            f"t = {transcription.times[k]:.3g} s is out of reach of "
+                            f"'{task.end_effector}'")
+        q[k] = previous = found
+        _report(progress, k, transcription)
+    return q
 
 
 def _smooth(u: np.ndarray) -> np.ndarray:

@@ -95,6 +95,7 @@ def summary(result: PlanResult) -> dict:
                               "worst_joint": d.joints[d.worst],
                               "worst_margin": float(d.margins[d.worst]),
                               "margins": d.margins.tolist(), "times": d.times.tolist(),
+                              "margins_searched": d.searched,
                               "binding_joints": d.joints}
     else:  # the key is always there: null says no static check ran (--no-check, no path)
         out["feasibility"] = None

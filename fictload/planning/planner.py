@@ -29,7 +29,14 @@ from ..solvers.problem import SQPResult
 from ..solvers.threads import single_threaded
 from .bspline import BSplineBasis
 from .feasibility import Phase1Result, phase1
-from .guess import SeedOutcome, Start, fit_control_points, starting_point
+from .guess import (
+    SeedOutcome,
+    Start,
+    fit_control_points,
+    fitted_guess,
+    load_aware_postures,
+    starting_point,
+)
 from .task import SolverOptions, Task, load_task, task_models
 from .transcription import Transcription
 
@@ -51,6 +58,10 @@ class Diagnosis:
         binding: All binding joints per sample (within 1e-4 of the worst ratio).
         worst: Index of the worst sample.
         postures: Best postures per sample (real joints), shape (N, n).
+        searched: Whether the margins are the best over the postures on the path (the
+            search of :func:`analyse`); ``False`` for the quick screen of :func:`plan`,
+            whose margins are those of the load-aware guess's postures: lower bounds on
+            the best, all non-negative (else the search runs).
     """
 
     feasible: bool
@@ -60,11 +71,17 @@ class Diagnosis:
     binding: list[tuple[str, ...]]
     worst: int
     postures: np.ndarray
+    searched: bool = True
 
     def message(self) -> str:
         """One line for people (a screen's finding, not a verdict on the motion)."""
         k = self.worst
         m = self.margins[k]
+        if not self.searched:
+            return (f"static screen passed: the load-aware guess holds still within every "
+                    f"torque limit, smallest margin {100 * m:.2f} % (joint {self.joints[k]} "
+                    f"at t = {self.times[k]:.3g} s; a lower bound, the best static margins "
+                    f"were not searched: fictload check does)")
         if self.feasible:
             return (f"static screen passed: smallest best static margin {100 * m:.2f} % "
                     f"(joint {self.joints[k]} at t = {self.times[k]:.3g} s)")
@@ -251,6 +268,24 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
                      postures=np.array([f.q for f in found]))
 
 
+def quick_screen(task: Task, robot: RobotModel, effort: np.ndarray, postures: np.ndarray
+                 ) -> Diagnosis | None:
+    """The static screen passed without a search, if the load-aware guess's postures
+    (:func:`~fictload.planning.guess.load_aware_postures`, (N, n)) already hold still within
+    every torque limit at every sample; ``None`` if one does not (then :func:`analyse`
+    searches for better postures)."""
+    statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point), effort)
+    times = np.linspace(0.0, task.duration, task.samples)
+    points = task.path.at(times / task.duration)
+    found = [statics.margin_at(q, p) for q, p in zip(postures, points, strict=True)]
+    margins = np.array([f.margin for f in found])
+    if margins.min() < 0 or max(f.position_error for f in found) >= 1e-6:
+        return None
+    return Diagnosis(feasible=True, times=times, margins=margins,
+                     joints=[f.joint for f in found], binding=[f.binding for f in found],
+                     worst=int(margins.argmin()), postures=np.array(postures), searched=False)
+
+
 # ------------------------------------------------------------------ planning
 
 
@@ -261,7 +296,7 @@ EXIT_CODES = {"optimal": 0, "infeasible": 1, "iteration_limit": 3, "error": 4}
 @single_threaded
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None,
-         seeds: Mapping[str, np.ndarray] | None = None) -> PlanResult:
+         seeds: Mapping[str, np.ndarray] | None = None, screen: str = "quick") -> PlanResult:
     """Plan the optimal motion of a task.
 
     Verdicts (``PlanResult.status``):
@@ -281,6 +316,10 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         progress: Called with one line per stage / iteration (``None``: silent).
         check_first: Run the static screen (zero acceleration) first; a task it flags is
             tried dynamically (phase-1) before any verdict.
+        screen: ``quick``: the screen passes at once when the load-aware guess's postures
+            hold still within the limits (:func:`quick_screen`; the diagnosis then has
+            lower bounds on the best margins), else it searches; ``full``: always search
+            (:func:`analyse`, as ``fictload check``). The verdict is the same.
         solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
         seeds: Extra initial guesses for the multi-start, full control points (nc, nv)
             by name (e.g. the plan of a tighter task).
@@ -288,6 +327,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     Returns:
         The :class:`PlanResult`.
     """
+    if screen not in ("quick", "full"):
+        raise ValueError(f"screen must be 'quick' or 'full', got {screen!r}")
     if not isinstance(task, Task):
         task = load_task(task)
     started = time.perf_counter()
@@ -298,8 +339,17 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     transcription = Transcription(task, robot, effort)
     tolerance = 10 * task.solver.feasibility
     diagnosis = None
+    prebuilt: dict[str, tuple[np.ndarray, float]] = {}
     if check_first and task.path is not None and np.isfinite(effort).any():
-        diagnosis = analyse(task, robot, effort, progress)
+        if screen == "quick" and task.initial_guess == "auto":
+            say = (lambda line: progress(f"seed relative: {line}")) if progress else None
+            building = time.perf_counter()
+            postures = load_aware_postures(task, robot, effort, transcription, say)
+            prebuilt["relative"] = (fitted_guess(transcription, robot, postures),
+                                    time.perf_counter() - building)
+            diagnosis = quick_screen(task, robot, effort, postures)
+        if diagnosis is None:
+            diagnosis = analyse(task, robot, effort, progress)
         if progress:
             progress(diagnosis.message())
     certificate = None
@@ -318,7 +368,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
                                start=Start(certificate.x, "screen"))
         if certificate.feasible:
             seeds = {**(seeds or {}), "phase1": transcription.control_points(certificate.x)}
-    start = starting_point(task, robot, effort, transcription, name, seeds, progress)
+    start = starting_point(task, robot, effort, transcription, name, seeds, progress,
+                           prebuilt)
     x0 = start.x
     # The seeds' short solves are solver iterations (they count toward the cap): solve
     # time, not setup.

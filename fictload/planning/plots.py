@@ -323,7 +323,8 @@ def plot_feasibility(result: Any, path: Path) -> Path:
     k = d.worst
     ax.annotate(f"{d.joints[k]}: {100 * d.margins[k]:.2f} %", (d.times[k], 100 * d.margins[k]),
                 textcoords="offset points", xytext=(-80, 10))
-    ax.set(xlabel="time [s]", ylabel="best static margin [%]",
+    ax.set(xlabel="time [s]", ylabel="best static margin [%]" if d.searched else
+           "static margin of the guess [%]",
            title="Static torque-limit margin along the path (< 0: infeasible)")
     ax.grid(alpha=0.3)
     return _save(fig, Path(path))

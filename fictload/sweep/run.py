@@ -67,8 +67,9 @@ def run_case(index: int, mapping: Mapping[str, Any], base: str, outdir: str,
         from ..planning.task import task_from_dict
 
         task = task_from_dict(mapping, Path(base), str(options.get("source", "<task>")))
+        # The margin column is the best static margin: the searching screen.
         result = plan(task, progress=None, check_first=bool(options.get("check_first", True)),
-                      solver=options.get("solver"))
+                      solver=options.get("solver"), screen="full")
         row.update(status=result.status, message=result.message,
                    cost=_finite(result.cost), iterations=int(result.iterations),
                    wall_time_s=float(result.wall_time), setup_time_s=float(result.setup_time))
