@@ -50,7 +50,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..exceptions import TaskError
-from ..mechanics.statics import StaticAnalysis
+from ..mechanics.statics import COLD_ITERATIONS, StaticAnalysis
 from ..robot.model import RobotModel
 from .nlp import solve_transcription
 from .task import SolverOptions, Task
@@ -366,7 +366,7 @@ def _posture(statics: StaticAnalysis, target: np.ndarray, cost, starts, previous
         res = minimize(objective, np.clip(start, statics.lower, statics.upper), jac=True,
                        method="SLSQP", constraints=[constraint],
                        bounds=list(zip(statics.lower, statics.upper, strict=True)),
-                       options={"maxiter": 200, "ftol": 1e-12})
+                       options={"maxiter": COLD_ITERATIONS, "ftol": 1e-12})
         q = res.x
         if np.linalg.norm(statics.position(q)[0] - target) >= 1e-6:
             q = statics.project(target, q)  # SLSQP can stop a little off the point
