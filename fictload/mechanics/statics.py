@@ -80,6 +80,8 @@ class StaticAnalysis:
                  point: np.ndarray, effort: np.ndarray) -> None:
         self.robot = robot
         self.real = robot.real_indices
+        self._real_block = np.ix_(self.real, self.real)
+        self._zero = np.zeros((1, robot.nv))
         self.dynamics = InverseDynamics(robot.model, loads, robot.joint_terms)
         self.frame = robot.frame_id(frame)
         self.point = np.asarray(point, dtype=float)
@@ -145,11 +147,8 @@ class StaticAnalysis:
         return self._cached("torque", q_real, self._static_torque)
 
     def _static_torque(self, q_real: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        q = self.full(q_real)[None]
-        zero = np.zeros_like(q)
-        d = self.dynamics.derivatives(q, zero, zero)
-        real = self.real
-        return d.tau[0, real], d.dtau_dq[0][np.ix_(real, real)]
+        d = self.dynamics.derivatives(self.full(q_real)[None], self._zero, self._zero)
+        return d.tau[0, self.real], d.dtau_dq[0][self._real_block]
 
     def _equality(self, target: np.ndarray):
         axes = self.axes

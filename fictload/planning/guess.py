@@ -144,16 +144,40 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
         started = time.perf_counter()
         x = initial_guess(task, robot, effort, transcription)
         return Start(x, "given", build_time=time.perf_counter() - started)
-    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
     names = ["start_end"] if isinstance(task.initial_guess, dict) else list(SEEDS)
     lower, upper = transcription.bounds()
     extra = {f"given:{name}": np.clip(transcription.vector(np.asarray(P, dtype=float)),
                                       lower, upper) for name, P in (given or {}).items()}
-    names += list(extra)
-    built = {name: x for name, (x, _) in (prebuilt or {}).items()}
-    seeds: list[tuple[str, np.ndarray, float, float]] = []  # name, x0, build, homotopy [s]
-    for name in names:
-        say = (lambda line, name=name: progress(f"seed {name}: {line}")) if progress else None
+    seeds = _built(task, robot, effort, transcription, solver, names, extra, prebuilt or {},
+                   progress)
+    return _best(task, transcription, solver, seeds, progress)
+
+
+@dataclass(frozen=True, eq=False)
+class _Seed:
+    """A constructed seed: its start, and the time spent constructing it [s] (setup) and in
+    the solve that made it (``unloaded``'s homotopy; solver time)."""
+
+    name: str
+    x: np.ndarray
+    build_time: float
+    solve_time: float
+
+
+def _prefixed(progress: Callable[[str], None] | None, prefix: str
+              ) -> Callable[[str], None] | None:
+    return (lambda line: progress(f"{prefix}{line}")) if progress else None
+
+
+def _built(task: Task, robot: RobotModel, effort: np.ndarray, transcription: Transcription,
+           solver: str, names: list[str], extra: Mapping[str, np.ndarray],
+           prebuilt: Mapping[str, tuple[np.ndarray, float]],
+           progress: Callable[[str], None] | None) -> list[_Seed]:
+    """The seeds' starts in order, each once (a start equal to an earlier one is dropped)."""
+    built = {name: x for name, (x, _) in prebuilt.items()}
+    seeds: list[_Seed] = []
+    for name in [*names, *extra]:
+        say = _prefixed(progress, f"seed {name}: ")
         started = time.perf_counter()
         homotopy = 0.0
         try:
@@ -164,14 +188,13 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
             elif name == "start_end":
                 x0 = initial_guess(task, robot, effort, transcription)
             elif name == "unloaded":
-                # Its construction is a solve (of the task without loads): solver time.
                 torque = built.get("torque")
                 if torque is None:
                     torque = seed_guess("torque", task, robot, effort, transcription,
                                         progress=say)
-                built_at = time.perf_counter()
+                solving = time.perf_counter()
                 x0 = _unloaded(task, robot, effort, torque, solver, say)
-                homotopy = time.perf_counter() - built_at
+                homotopy = time.perf_counter() - solving
             else:
                 x0 = seed_guess(name, task, robot, effort, transcription, solver, built,
                                 progress=say)
@@ -180,40 +203,43 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                 raise  # the one seed earlier versions had: its error names the point
             continue
         built[name] = x0
-        build = time.perf_counter() - started - homotopy + (prebuilt or {}).get(name,
-                                                                               (0, 0.0))[1]
-        if not any(np.allclose(x0, other[1], rtol=0, atol=1e-9) for other in seeds):
-            seeds.append((name, x0, build, homotopy))
-    # Every start's cost and violation before any short solve: a start that is feasible and
-    # clearly cheaper than an infeasible one makes that one's short solve needless.
+        build = time.perf_counter() - started - homotopy + prebuilt.get(name, (x0, 0.0))[1]
+        if not any(np.allclose(x0, other.x, rtol=0, atol=1e-9) for other in seeds):
+            seeds.append(_Seed(name, x0, build, homotopy))
+    return seeds
+
+
+def _best(task: Task, transcription: Transcription, solver: str, seeds: list[_Seed],
+          progress: Callable[[str], None] | None) -> Start:
+    """The short solves of the seeds whose start no other dominates, and the best end."""
+    short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
     tolerance = 10 * task.solver.feasibility
-    at_start = [(float(transcription.objective(x0)[0]), transcription.max_violation(x0))
-                for _, x0, _, _ in seeds]
+    at_start = [(float(transcription.objective(s.x)[0]), transcription.max_violation(s.x))
+                for s in seeds]
     outcomes, ends = [], []
-    for k, ((name, x0, build, homotopy), (cost, violation)) in enumerate(
-            zip(seeds, at_start, strict=True)):
-        better = [other for other, (c, v) in zip(seeds, at_start, strict=True)
+    for k, (seed, (cost, violation)) in enumerate(zip(seeds, at_start, strict=True)):
+        better = [other.name for other, (c, v) in zip(seeds, at_start, strict=True)
                   if v <= tolerance < violation and c < (1 - DOMINATED) * cost]
         if better:
-            outcome = SeedOutcome(name=name, cost=cost, violation=violation, iterations=0,
-                                  status=f"skipped: start dominated by {better[0][0]}'s",
-                                  build_time=build, solve_time=homotopy)
-            end = x0
+            outcome = SeedOutcome(seed.name, cost, violation, 0,
+                                  f"skipped: start dominated by {better[0]}'s",
+                                  seed.build_time, seed.solve_time)
+            end = seed.x
         else:
             solving = time.perf_counter()
-            say = (lambda line, name=name: progress(f"seed {name}: {line}")) if progress else None
-            end, cost, violation, iterations, status = _short_solve(
-                transcription, x0, solver, short, _throttled(say))
-            outcome = SeedOutcome(name=name, cost=cost, violation=violation,
-                                  iterations=iterations, status=status, build_time=build,
-                                  solve_time=time.perf_counter() - solving + homotopy)
+            say = _throttled(_prefixed(progress, f"seed {seed.name}: "))
+            end, cost, violation, iterations, status = _short_solve(transcription, seed.x,
+                                                                    solver, short, say)
+            outcome = SeedOutcome(seed.name, cost, violation, iterations, status,
+                                  seed.build_time,
+                                  time.perf_counter() - solving + seed.solve_time)
         outcomes.append(outcome)
         ends.append(end)
         if progress:
-            progress(f"seed {k + 1}/{len(seeds)} {name}: cost {outcome.cost:.6g}, violation "
-                     f"{outcome.violation:.1e} after {outcome.iterations} {solver} iterations"
-                     f" ({outcome.status}; built in {outcome.build_time:.2g} s, solved in "
-                     f"{outcome.solve_time:.2g} s)")
+            progress(f"seed {k + 1}/{len(seeds)} {seed.name}: cost {outcome.cost:.6g}, "
+                     f"violation {outcome.violation:.1e} after {outcome.iterations} {solver} "
+                     f"iterations ({outcome.status}; built in {outcome.build_time:.2g} s, "
+                     f"solved in {outcome.solve_time:.2g} s)")
     best = min((i for i, o in enumerate(outcomes) if not o.status.startswith("skipped")),
                key=lambda i: _rank(outcomes[i]))
     if progress:
@@ -390,8 +416,8 @@ def _unloaded(task: Task, robot: RobotModel, effort: np.ndarray, x0: np.ndarray,
     """x0 after a short solve of the task without external loads (a homotopy start)."""
     unloaded = Transcription(task.with_changes(loads=()), robot, effort)
     short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
-    say = (lambda line: progress(f"without loads: {line}")) if progress else None
-    return _short_solve(unloaded, x0, solver, short, _throttled(say))[0]
+    return _short_solve(unloaded, x0, solver, short,
+                        _throttled(_prefixed(progress, "without loads: ")))[0]
 
 
 def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
