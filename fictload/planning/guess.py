@@ -64,6 +64,7 @@ FEASIBLE = 10.0
 # A start that meets every constraint (to the solver's tolerance) and costs this fraction less
 # than an infeasible start dominates it: that seed gets no short solve.
 DOMINATED = 0.01
+SMOOTHNESS = 1e-3  # weight of |q - previous|^2 in the torque seed's postures [1/rad^2]
 
 
 @dataclass(frozen=True)
@@ -341,28 +342,30 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         tau, dtau = statics.static_torque(q)
         return float(tau @ tau) / scale**2, 2.0 * (tau / scale**2) @ dtau
     starts = statics.seeds(8)
-    q = _follow_path(statics, transcription, cost, starts, task, progress)
-    return fitted_guess(transcription, robot, q)
+
+    def posture(target: np.ndarray, previous: np.ndarray | None) -> np.ndarray | None:
+        return _posture(statics, target, cost, starts if previous is None else [previous],
+                        previous, SMOOTHNESS)
+    return fitted_guess(transcription, robot, _follow_path(task, transcription, posture,
+                                                           progress))
 
 
-def _follow_path(statics: StaticAnalysis, transcription: Transcription, cost,
-                 starts: list[np.ndarray], task: Task,
-                 progress: Callable[[str], None] | None = None, smoothness: float = 1e-3
-                 ) -> np.ndarray:
-    """Postures (N, n_real) minimising ``cost`` on every path point, by continuation."""
+def _follow_path(task: Task, transcription: Transcription,
+                 posture: Callable[[np.ndarray, np.ndarray | None], np.ndarray | None],
+                 progress: Callable[[str], None] | None = None) -> np.ndarray:
+    """Postures (N, n_real) along the path by continuation: ``posture(target, previous)``
+    at each sample, ``previous`` being the sample before's (``None`` at the first)."""
     points = transcription.path_points
-    out = np.empty((len(points), len(statics.real)))
-    previous = None
+    out: list[np.ndarray] = []
     for k, target in enumerate(points):
-        found = _posture(statics, target, cost, starts if previous is None else [previous],
-                         previous, smoothness)
+        found = posture(target, out[-1] if out else None)
         if found is None:
             raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
                             f"t = {transcription.times[k]:.3g} s is out of reach of "
                             f"'{task.end_effector}'")
-        out[k] = previous = found
+        out.append(found)
         _report(progress, k, transcription)
-    return out
+    return np.array(out)
 
 
 def _report(progress: Callable[[str], None] | None, k: int,
@@ -455,22 +458,15 @@ def load_aware_postures(task: Task, robot: RobotModel, effort: np.ndarray,
                         "{start: [...], end: [...]}")
     statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
                              effort)
-    points = transcription.path_points
-    q = np.empty((len(points), len(robot.real_indices)))
-    previous = None
-    for k, target in enumerate(points):
-        seeds = statics.seeds(8) if previous is None else [previous]
-        found = statics.ik(target, seeds, previous)
+
+    def posture(target: np.ndarray, previous: np.ndarray | None) -> np.ndarray | None:
+        found = statics.ik(target, statics.seeds(8) if previous is None else [previous],
+                           previous)
         if found is None and previous is not None:
             found = statics.ik(target, [statics.project(target, previous),
                                         *statics.seeds(8)], previous)
-        if found is None:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {transcription.times[k]:.3g} s is out of reach of "
-                            f"'{task.end_effector}'")
-        q[k] = previous = found
-        _report(progress, k, transcription)
-    return q
+        return found
+    return _follow_path(task, transcription, posture, progress)
 
 
 def _smooth(u: np.ndarray) -> np.ndarray:
