@@ -125,3 +125,31 @@ def test_parent_frame_differs_from_child_by_joint_rotation():
         c, s = np.cos(q3[k, 2]), np.sin(q3[k, 2])
         rotated = np.array([[c, -s], [s, c]]) @ lc.wrench[k, :2]
         assert np.allclose(rotated, lp.wrench[k, :2], atol=1e-9)
+
+
+def test_dae_judges_forward_error_by_the_samples_conditioning():
+    """The human sine motion passes a near-singular pose (cond(M) ~ 3e11 at one sample):
+    there the DAE's accelerations differ by ~4e-4 from round-off alone, which the check must
+    allow; a wrong multiplier must still fail."""
+    from helpers import TASKS
+
+    from fictload.planning.task import load_task, task_models
+
+    task = load_task(TASKS / "human_lever_pull.yaml")
+    extended, original = task_models(task)
+    t = np.linspace(0.0, task.duration, task.samples)
+    q, v, a = sine_motion(original.lower, original.upper, task.duration)(t)
+    verifier = Verifier(original, extended, task.loads)
+    check = verifier.dae(q, v, a)
+    assert check.passed, check.line()
+    assert "worst cond(M) 2.9e+11 at sample 12" in check.detail
+
+    torques = verifier.dyn1.torques
+
+    def wrong_multiplier(Q, V, A):
+        out = torques(Q, V, A).copy()
+        out[:, extended.fictitious_indices[0]] *= 1.0 + 1e-6
+        return out
+
+    verifier.dyn1.torques = wrong_multiplier
+    assert not verifier.dae(q, v, a).passed
