@@ -51,6 +51,7 @@ def test_dominated_seeds_are_reported_and_their_short_solves_skipped(pull_1n, tm
         assert outcomes[name].status.startswith("skipped") and outcomes[name].iterations == 0
         assert outcomes[name].cost > 1.01 * outcomes["unloaded"].cost
     assert pull_1n.seed == "unloaded" and not outcomes["unloaded"].status.startswith("skip")
+    assert outcomes["unloaded"].presolve_iterations > 0  # its solve without loads, reported
     write_outputs(pull_1n, tmp_path, plots=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [s["status"][:7] for s in summary["seeds"]] == ["skipped", "skipped", "optimal"]

@@ -73,14 +73,17 @@ class SeedOutcome:
 
     Attributes:
         name: The seed (module docstring).
-        cost: Cost after the short solve (unscaled, as :attr:`PlanResult.cost`).
+        cost: Cost after the short solve (unscaled, as :attr:`PlanResult.cost`); at the
+            start for a skipped seed.
         violation: Largest scaled constraint violation there.
-        iterations: Iterations of the short solve.
-        status: The short solve's status.
+        iterations: Iterations of the short solve (0: skipped).
+        status: The short solve's status, or ``skipped: ...`` (a dominated start).
         build_time: Wall time to construct the seed [s]: inverse kinematics and static
             optima along the path (setup).
         solve_time: Wall time of its solver iterations [s]: the short solve, and for
             ``unloaded`` also the short solve of the unloaded task (solve, not setup).
+        presolve_iterations: Iterations of the solve that made the seed (``unloaded``:
+            the task without loads), besides :attr:`iterations`.
     """
 
     name: str
@@ -90,6 +93,7 @@ class SeedOutcome:
     status: str
     build_time: float
     solve_time: float
+    presolve_iterations: int = 0
 
     def as_dict(self) -> dict[str, object]:
         """For ``summary.json``."""
@@ -163,6 +167,7 @@ class _Seed:
     x: np.ndarray
     build_time: float
     solve_time: float
+    iterations: int
 
 
 def _prefixed(progress: Callable[[str], None] | None, prefix: str
@@ -180,7 +185,7 @@ def _built(task: Task, robot: RobotModel, effort: np.ndarray, transcription: Tra
     for name in [*names, *extra]:
         say = _prefixed(progress, f"seed {name}: ")
         started = time.perf_counter()
-        homotopy = 0.0
+        homotopy, presolve = 0.0, 0
         try:
             if name in extra:
                 x0 = extra[name]
@@ -194,7 +199,7 @@ def _built(task: Task, robot: RobotModel, effort: np.ndarray, transcription: Tra
                     torque = seed_guess("torque", task, robot, effort, transcription,
                                         progress=say)
                 solving = time.perf_counter()
-                x0 = _unloaded(task, robot, effort, torque, solver, say)
+                x0, presolve = _unloaded(task, robot, effort, torque, solver, say)
                 homotopy = time.perf_counter() - solving
             else:
                 x0 = seed_guess(name, task, robot, effort, transcription, solver, built,
@@ -206,7 +211,7 @@ def _built(task: Task, robot: RobotModel, effort: np.ndarray, transcription: Tra
         built[name] = x0
         build = time.perf_counter() - started - homotopy + prebuilt.get(name, (x0, 0.0))[1]
         if not any(np.allclose(x0, other.x, rtol=0, atol=1e-9) for other in seeds):
-            seeds.append(_Seed(name, x0, build, homotopy))
+            seeds.append(_Seed(name, x0, build, homotopy, presolve))
     return seeds
 
 
@@ -224,7 +229,7 @@ def _best(task: Task, transcription: Transcription, solver: str, seeds: list[_Se
         if better:
             outcome = SeedOutcome(seed.name, cost, violation, 0,
                                   f"skipped: start dominated by {better[0]}'s",
-                                  seed.build_time, seed.solve_time)
+                                  seed.build_time, seed.solve_time, seed.iterations)
             end = seed.x
         else:
             solving = time.perf_counter()
@@ -233,7 +238,8 @@ def _best(task: Task, transcription: Transcription, solver: str, seeds: list[_Se
                                                                     solver, short, say)
             outcome = SeedOutcome(seed.name, cost, violation, iterations, status,
                                   seed.build_time,
-                                  time.perf_counter() - solving + seed.solve_time)
+                                  time.perf_counter() - solving + seed.solve_time,
+                                  seed.iterations)
         outcomes.append(outcome)
         ends.append(end)
         if progress:
@@ -332,7 +338,7 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         if start is None:
             start = seed_guess("torque", task, robot, effort, transcription,
                                progress=progress)
-        return _unloaded(task, robot, effort, start, solver, progress)
+        return _unloaded(task, robot, effort, start, solver, progress)[0]
     statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point),
                              effort)
     tau0 = np.abs(statics.static_torque(statics.seeds(1)[0])[0])
@@ -415,12 +421,15 @@ def fitted_guess(transcription: Transcription, robot: RobotModel, q: np.ndarray
 
 
 def _unloaded(task: Task, robot: RobotModel, effort: np.ndarray, x0: np.ndarray,
-              solver: str, progress: Callable[[str], None] | None = None) -> np.ndarray:
-    """x0 after a short solve of the task without external loads (a homotopy start)."""
+              solver: str, progress: Callable[[str], None] | None = None
+              ) -> tuple[np.ndarray, int]:
+    """x0 after a short solve of the task without external loads (a homotopy start), and
+    that solve's iterations."""
     unloaded = Transcription(task.with_changes(loads=()), robot, effort)
     short = dataclasses.replace(task.solver, max_iter=short_iterations(task))
-    return _short_solve(unloaded, x0, solver, short,
-                        _throttled(_prefixed(progress, "without loads: ")))[0]
+    end, _, _, iterations, _ = _short_solve(unloaded, x0, solver, short,
+                                            _throttled(_prefixed(progress, "without loads: ")))
+    return end, iterations
 
 
 def initial_guess(task: Task, robot: RobotModel, effort: np.ndarray,
