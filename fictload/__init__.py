@@ -19,7 +19,7 @@ Robot models (DH table -> fictitious extension -> URDF -> Pinocchio)
 Mechanics (loads on a model)
     ExternalLoad, InverseDynamics, ConstraintLoadSolver, JointLoads, StaticAnalysis
         Torques with external loads (eq. 7), constraint loads (eq. 25), statics.
-    Verifier, Check, sine_motion, embed
+    Verifier, Check, sine_motion, regular_sine_motion, embed
         Independent checks: Pinocchio's ``data.f``, replay, subtree balance, the DAE.
 
 Planning (task -> B-spline transcription -> solver -> result)
@@ -76,7 +76,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "mechanics.dynamics": ("InverseDynamics",),
     "mechanics.constraints": ("ConstraintLoadSolver", "JointLoads"),
     "mechanics.statics": ("StaticAnalysis",),
-    "mechanics.verify": ("Verifier", "Check", "sine_motion", "embed"),
+    "mechanics.verify": ("Verifier", "Check", "sine_motion", "regular_sine_motion", "embed"),
     "planning.task": ("Task", "load_task", "task_from_dict"),
     "planning.planner": ("plan", "PlanResult"),
     "planning.bspline": ("BSplineBasis",),
@@ -146,6 +146,7 @@ __all__ = [
     "planar_chain",
     "read_loads",
     "read_motion",
+    "regular_sine_motion",
     "run_sweep",
     "save_table",
     "show_view",
@@ -193,7 +194,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .mechanics.dynamics import InverseDynamics
     from .mechanics.loads import ExternalLoad
     from .mechanics.statics import StaticAnalysis
-    from .mechanics.verify import Check, Verifier, embed, sine_motion
+    from .mechanics.verify import Check, Verifier, embed, regular_sine_motion, sine_motion
     from .models.bundled import bundled_table, model_path, planar_chain
     from .models.human import human_table
     from .planning.bspline import BSplineBasis

@@ -140,7 +140,7 @@ def _verify_kind(text: str) -> tuple[str, Path]:
 
 
 def cmd_verify(args: argparse.Namespace) -> int:
-    from .mechanics.verify import Verifier, sine_motion
+    from .mechanics.verify import Verifier, regular_sine_motion
     from .planning.task import load_task, task_models
     from .robot.loading import load_models
 
@@ -166,8 +166,9 @@ def cmd_verify(args: argparse.Namespace) -> int:
         if args.result:
             motion = _planned_motion(Path(args.result), extended, original)
     if motion is None:
-        motion = sine_motion(original.lower, original.upper, duration)
-        print(f"motion: smooth test motion inside the joint limits, {duration:g} s")
+        motion, seed, condition = regular_sine_motion(original, duration)
+        print(f"motion: smooth test motion inside the joint limits, {duration:g} s "
+              f"(sine seed {seed}, cond(M) <= {condition:.1e})")
     else:
         print(f"motion: planned result in {args.result}")
     checks = Verifier(original, extended, loads).run(motion, duration, samples)

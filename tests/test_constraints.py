@@ -153,3 +153,32 @@ def test_dae_judges_forward_error_by_the_samples_conditioning():
 
     verifier.dyn1.torques = wrong_multiplier
     assert not verifier.dae(q, v, a).passed
+
+
+def test_verify_motion_keeps_clear_of_singular_poses_and_replay_still_catches_errors():
+    """The human shoulder locks at 90 degrees of abduction (cond(M) 3e11 on sine seed 0):
+    the test motion avoids such poses, the replay passes on it, and a 1e-5 relative torque
+    error at one joint still fails the replay on its finest intervals."""
+    from helpers import TASKS
+
+    from fictload.mechanics.verify import regular_sine_motion
+    from fictload.planning.task import load_task, task_models
+
+    task = load_task(TASKS / "human_lever_pull.yaml")
+    extended, original = task_models(task)
+    motion, seed, condition = regular_sine_motion(original, task.duration)
+    assert seed > 0 and condition <= 1e7
+    verifier = Verifier(original, extended, task.loads)
+    check = verifier.replay(motion, task.duration)
+    assert check.passed, check.line()
+
+    torques = verifier.dyn0.torques
+
+    def wrong(q, v, a):
+        out = torques(q, v, a).copy()
+        out[:, 5] *= 1.0 + 1e-5
+        return out
+
+    verifier.dyn0.torques = wrong
+    failed = verifier.replay(motion, task.duration)
+    assert not failed.passed and np.isfinite(failed.error), failed.line()

@@ -80,8 +80,21 @@ what a 2 s replay of the paper's 10 kN pull takes; beyond it the check fails ins
 integrating a stiff (absurdly loaded) system for hours."""
 
 
+REPLAY_REFINEMENTS = 3
+"""Times a replay interval may be halved when its error exceeds the tolerance (0.1 s ->
+0.0125 s on a 2 s motion)."""
+
+
 class _ReplayBudget(Exception):
     """Raised inside the replay's right-hand side when the budget is spent."""
+
+
+class _ReplayFailure(Exception):
+    """A replay interval failed (message: where and why; ``error`` [rad], inf if none)."""
+
+    def __init__(self, message: str, error: float) -> None:
+        super().__init__(message)
+        self.error = error
 
 
 class Verifier:
@@ -167,30 +180,55 @@ class Verifier:
             return np.concatenate([v, pin.aba(model, data, q, v, drive)])
 
         # Open-loop forward dynamics is unstable (a large world-fixed pull acts as a negative
-        # stiffness: growth rates of tens per second), so a single 2 s replay amplifies
-        # round-off by e^60. Replay each sample interval from the reference state instead
-        # (multiple shooting) and report the worst end-of-interval error.
+        # stiffness: growth rates of tens per second; a light segment adds hundreds), so a
+        # single 2 s replay amplifies round-off by e^60. Replay each interval from the
+        # reference state instead (multiple shooting) and report the worst end-of-interval
+        # error. An interval whose error exceeds 10% of the tolerance is halved, at most
+        # REPLAY_REFINEMENTS times: where round-off grows fastest (measured on the human
+        # model: 9 rad after 0.1 s, 3e-9 rad after 0.02 s) the check then measures the
+        # loads, not the instability. The shortest interval used is reported.
+        def shoot(t0: float, t1: float) -> float:
+            (q0, q1), (v0, _), _ = motion(np.array([t0, t1]))
+            sol = solve_ivp(rhs, (t0, t1), np.concatenate([q0, v0]), method="DOP853",
+                            rtol=1e-11, atol=1e-11)
+            if not sol.success:
+                raise _ReplayFailure(f"integrator failed on [{t0:g}, {t1:g}] s: "
+                                     f"{sol.message}", float("inf"))
+            return float(np.abs(sol.y[:n, -1] - q1).max())
+
+        def replayed(t0: float, t1: float, depth: int) -> tuple[float, float]:
+            error = shoot(t0, t1)
+            # Refined until 10x inside the tolerance, so that a pass is not one by a hair;
+            # a failure at the finest level ends the check (no point in spending the budget).
+            if error <= 1e-7 or depth == REPLAY_REFINEMENTS:
+                if error > 1e-6:
+                    raise _ReplayFailure(f"max |q_replay - q| {error:.3g} rad on "
+                                         f"[{t0:g}, {t1:g}] s, the shortest interval tried",
+                                         error)
+                return error, t1 - t0
+            middle = 0.5 * (t0 + t1)
+            (e0, h0), (e1, h1) = replayed(t0, middle, depth + 1), replayed(middle, t1, depth + 1)
+            return max(e0, e1), min(h0, h1)
+
         edges = np.linspace(0.0, duration, segments + 1)
-        q_ref, v_ref, _ = motion(edges)
-        worst = 0.0
+        worst, shortest = 0.0, duration
         for k in range(segments):
             try:
-                sol = solve_ivp(rhs, (edges[k], edges[k + 1]),
-                                np.concatenate([q_ref[k], v_ref[k]]),
-                                method="DOP853", rtol=1e-11, atol=1e-11)
+                error, length = replayed(edges[k], edges[k + 1], 0)
             except _ReplayBudget:
                 return Check("replay", False, float("inf"), 1e-6, "rad",
                              f"stopped after {REPLAY_EVALUATIONS} evaluations on "
                              f"[{edges[k]:g}, {edges[k + 1]:g}] s: the forward dynamics are "
-                             "too stiff to integrate at rtol 1e-11 (extreme loads?)")
-            if not sol.success:
-                return Check("replay", False, float("inf"), 1e-6, "rad",
-                             f"integrator failed on [{edges[k]:g}, {edges[k + 1]:g}] s: "
-                             f"{sol.message}")
-            worst = max(worst, float(np.abs(sol.y[:n, -1] - q_ref[k + 1]).max()))
+                             "too stiff to integrate at rtol 1e-11 (extreme loads or a "
+                             "near-singular mass matrix?)")
+            except _ReplayFailure as failure:
+                return Check("replay", False, failure.error, 1e-6, "rad", str(failure))
+            worst, shortest = max(worst, error), min(shortest, length)
+        refined = (f", refined down to {shortest:.3g} s where round-off grew fastest"
+                   if shortest < duration / segments * 0.99 else "")
         return Check("replay", worst <= 1e-6, worst, 1e-6, "rad (max |q_replay - q|)",
                      f"ABA + DOP853 (rtol 1e-11) over {segments} intervals of "
-                     f"{duration / segments:.3g} s, each from the reference state; "
+                     f"{duration / segments:.3g} s{refined}, each from the reference state; "
                      f"{evaluations} evaluations")
 
     def balance(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> Check:
@@ -331,3 +369,45 @@ def sine_motion(lower: np.ndarray, upper: np.ndarray, duration: float,
                 -amp * omega**2 * np.sin(arg))
 
     return motion
+
+
+def regular_sine_motion(robot: RobotModel, duration: float, max_condition: float = 1e7,
+                        attempts: int = 40, samples: int = 201
+                        ) -> tuple[MotionFn, int, float]:
+    """The first :func:`sine_motion` (seeds 0, 1, ...) that keeps clear of singular poses.
+
+    A sine motion over the whole joint ranges can pass a pose where two joint axes line up
+    (the human model's shoulder at 90 degrees of abduction: cond(M) ~ 3e11). There the
+    mass matrix is singular and forward dynamics stiff, so the replay check cannot be
+    integrated although the loads are right; a test motion should not go there.
+
+    Args:
+        robot: The model without fictitious joints.
+        duration: Length of the motion [s].
+        max_condition: Largest condition number of the mass matrix allowed at any of
+            ``samples`` uniform times.
+        attempts: Seeds tried.
+        samples: Times checked over ``[0, duration]``.
+
+    Returns:
+        The motion, its seed and its largest cond(M); when no seed keeps below
+        ``max_condition``, the best-conditioned one tried.
+    """
+    model, data = robot.model, robot.model.createData()
+    times = np.linspace(0.0, duration, samples)
+    best: tuple[float, int] | None = None
+    for seed in range(attempts):
+        q = sine_motion(robot.lower, robot.upper, duration, seed)(times)[0]
+        worst = 0.0
+        for qk in q:
+            mass = pin.crba(model, data, qk)
+            worst = max(worst, float(np.linalg.cond(np.triu(mass) + np.triu(mass, 1).T)))
+            if worst > max_condition and best is not None and worst >= best[0]:
+                break
+        if best is None or worst < best[0]:
+            best = (worst, seed)
+        if worst <= max_condition:
+            break
+    assert best is not None
+    return sine_motion(robot.lower, robot.upper, duration, best[1]), best[1], best[0]
+
