@@ -29,17 +29,12 @@ from .dynamics import InverseDynamics
 from .loads import ExternalLoad
 
 COLD_ITERATIONS = 200
-"""SLSQP iterations of an inverse-kinematics posture from a cold start."""
-
-WARM_ITERATIONS = 50
-"""SLSQP iterations of a posture warm-started from the previous path sample's. On a
-redundant arm SLSQP crawls along the nearly flat self-motion valley: on the human lever
-pull, 13 of 41 samples ran into the cold cap of 200 (two thirds of the guess's time), while
-after 30 iterations the objective was within 2e-11 (relative) of its value after 200 and the
-posture within 3e-4 rad of it. Used by :meth:`StaticAnalysis.ik` (the ``relative`` seed).
-The ``torque`` seed (:mod:`fictload.planning.guess`) keeps the cold cap: it wins the human
-energy task, whose solve converges at exactly its 200-iteration cap, and capping its
-postures too moved that plan to ``iteration_limit`` (189,434, feasible)."""
+"""SLSQP iterations of an inverse-kinematics posture. On the redundant human arm, 13 of the
+41 warm-started samples of the ``relative`` seed run into it (two thirds of that seed's
+construction time; after 30 iterations the objective is within 2e-11 of its value at 200,
+the posture within 3e-4 rad). A cap of 50 there would have cut the construction from 5.8 to
+2.2 s, but the slightly different seed changed the human metabolic plan (which that seed
+wins) from 219.99 to 241.03 after the task's 200 iterations, so every posture keeps 200."""
 
 
 @dataclass(frozen=True)
@@ -185,8 +180,7 @@ class StaticAnalysis:
             res = minimize(objective, np.clip(seed, self.lower, self.upper), jac=True,
                            method="SLSQP", bounds=list(zip(self.lower, self.upper, strict=True)),
                            constraints=[self._equality(target)],
-                           options={"maxiter": COLD_ITERATIONS if previous is None
-                                    else WARM_ITERATIONS, "ftol": 1e-12})
+                           options={"maxiter": COLD_ITERATIONS, "ftol": 1e-12})
             error = np.linalg.norm(self.position(res.x)[0] - target)
             if error < 1e-6 and res.fun < best_value:
                 best, best_value = res.x, res.fun
