@@ -102,10 +102,3 @@ def test_a_dh_model_and_the_planner_load_without_the_urdf_mesh_stack():
     run = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True,
                          check=True)
     assert run.stdout.strip() == "[]"
-
-
-def test_a_task_without_loads_has_no_homotopy_seed():
-    task = load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(loads=())
-    result = plan(task, solver="sqp")
-    assert result.status == "optimal"
-    assert [s.name for s in result.seeds] == ["relative", "torque"]

@@ -14,7 +14,7 @@ limits, because one seed alone lands in whichever local optimum its basin holds 
     independent of the limits.
 ``unloaded``
     Homotopy: the ``torque`` seed after a short solve of the task without external loads;
-    independent of the limits where they do not bind (none for a task without loads).
+    independent of the limits where they do not bind.
 ``given:<name>``
     Control points handed to :func:`~fictload.planning.planner.plan` (e.g. the plan of
     a tighter task).
@@ -183,8 +183,6 @@ def _built(task: Task, robot: RobotModel, effort: np.ndarray, transcription: Tra
     built = {name: x for name, (x, _) in prebuilt.items()}
     seeds: list[_Seed] = []
     for name in [*names, *extra]:
-        if name == "unloaded" and not task.loads:
-            continue  # the task without loads is the task: its homotopy is torque's solve
         say = _prefixed(progress, f"seed {name}: ")
         started = time.perf_counter()
         homotopy, presolve = 0.0, 0
