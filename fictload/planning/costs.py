@@ -6,6 +6,14 @@ The transcription integrates them over the samples (with their derivatives) and
 Energy rate: ``sum_i tau_i^2`` [N^2 m^2] over the real joints. Metabolic rate [W]:
 ``sum_i |tau_i q'_i| + h_i |tau_i| + basal`` with each ``|.|`` smoothed
 (:func:`smooth_abs`) and ``h_i`` the maintenance heat (:func:`maintenance_heat`).
+
+Second order: with the task's small smoothing (0.01 W and N m) each smoothed ``|.|`` is a
+parabola of curvature 1/s within ~s of its kink and a straight line beyond, so the exact
+Hessian's quadratic model of the cost holds only for tiny steps (a Newton step on a term
+far from its kink overshoots it by ~r^2/s^2). The SQP's convex Hessian part therefore
+takes each term's majorizing parabola (:func:`smooth_abs_majorizer`, iteratively
+reweighted least squares), and the rest of the exact Hessian comes separately
+(:meth:`fictload.planning.transcription.Transcription.cost_factor` and ``second_order``).
 """
 
 from __future__ import annotations
@@ -25,6 +33,19 @@ def smooth_abs(x: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray]:
 def smooth_abs_curvature(x: np.ndarray, s: float) -> np.ndarray:
     """Second derivative of :func:`smooth_abs`: ``s^2 / (x^2 + s^2)^1.5`` (1/s at 0)."""
     return s * s / (x * x + s * s) ** 1.5
+
+
+def smooth_abs_majorizer(x: np.ndarray, s: float) -> np.ndarray:
+    """Curvature ``1 / sqrt(x^2 + s^2)`` of the parabola that touches :func:`smooth_abs`
+    at x (same value and slope) and lies above it everywhere.
+
+    ``sqrt(y^2 + s^2) <= (y^2 + s^2) / (2 r) + r / 2`` with ``r = sqrt(x^2 + s^2)`` (the
+    arithmetic-geometric mean inequality): the weight of iteratively reweighted least
+    squares. It equals the exact curvature 1/s at 0 and exceeds it by ``(x^2 + s^2) / s^2``
+    elsewhere, so a step that minimises this model lands at most at the kink instead of
+    far beyond it (the exact curvature is ~0 away from the kink).
+    """
+    return 1.0 / np.sqrt(x * x + s * s)
 
 
 def maintenance_heat(task: Task, effort: np.ndarray) -> np.ndarray:
@@ -95,3 +116,12 @@ def metabolic_curvature(tau: np.ndarray, v: np.ndarray, heat: np.ndarray, smooth
     power = tau * v
     return (smooth_abs_curvature(power, smoothing), smooth_abs(power, smoothing)[1],
             heat * smooth_abs_curvature(tau, smoothing))
+
+
+def metabolic_majorizer(tau: np.ndarray, v: np.ndarray, heat: np.ndarray, smoothing: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`smooth_abs_majorizer` of both terms of :func:`metabolic_rate`, each
+    (N, n_real): ``1 / r(tau v)`` and ``h / r(tau)`` in place of the exact ``phi''(p)``
+    and ``h phi''(tau)`` of :func:`metabolic_curvature`."""
+    return (smooth_abs_majorizer(tau * v, smoothing),
+            heat * smooth_abs_majorizer(tau, smoothing))

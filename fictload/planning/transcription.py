@@ -42,7 +42,12 @@ from .constraint_kinds import (
     TorqueLimits,
     TorqueSpeedCurves,
 )
-from .costs import maintenance_heat, metabolic_curvature, metabolic_rate
+from .costs import (
+    maintenance_heat,
+    metabolic_curvature,
+    metabolic_majorizer,
+    metabolic_rate,
+)
 from .evaluation import Evaluation
 from .kinematics import ancestry, cross
 from .task import Task
@@ -237,23 +242,31 @@ class Transcription:
     def cost_factor(self, x: np.ndarray) -> np.ndarray:
         """L (m, n) with ``L'L`` the convex part of the cost's Hessian (its Gauss–Newton
         matrix): for a sum of squares ``sqrt(2) dr/dx``; for the metabolic cost also the
-        rows ``sqrt(w phi''(p)) dp`` and ``sqrt(w h phi''(tau)) dtau`` of every real joint
-        and sample (:func:`~fictload.planning.costs.metabolic_curvature`). The rest of the
-        Hessian is in :meth:`second_order`.
+        rows ``sqrt(w c_p) dp`` and ``sqrt(w c_tau) dtau`` of every real joint and sample,
+        with ``p = tau q'`` and ``c`` the curvature of each smoothed ``|.|``'s majorizing
+        parabola (:func:`~fictload.planning.costs.metabolic_majorizer`; the exact
+        curvature is ~0 away from the kink, and a step on it overshoots the kink). The
+        rest of the Hessian, the difference to the exact curvature included, is in
+        :meth:`second_order`.
         """
         factor = [np.sqrt(2.0) * self.residuals(x)[1]]
         if self.task.cost == "metabolic":
-            e = self.evaluate(x)
-            real = self.real
-            tau, vel = e.tau[:, real], e.v[:, real]
-            bend_p, _, bend_tau = metabolic_curvature(tau, vel, self.maintenance_heat(),
-                                                      self.task.metabolic.smoothing)
-            w = self.weights[:, None] * self.cost_scale
-            dtau = e.dtau[:, e.positions(real)]  # (N, n_real, n)
-            dpower = vel[:, :, None] * dtau + tau[:, :, None] * self._real_velocity_jacobian
+            e, w = self.evaluate(x), self.weights[:, None] * self.cost_scale
+            dpower, dtau = self._metabolic_jacobians(e)
+            bend_p, bend_tau = metabolic_majorizer(e.tau[:, self.real], e.v[:, self.real],
+                                                   self.maintenance_heat(),
+                                                   self.task.metabolic.smoothing)
             factor += [(np.sqrt(w * bend_p)[:, :, None] * dpower).reshape(-1, self.n),
                        (np.sqrt(w * bend_tau)[:, :, None] * dtau).reshape(-1, self.n)]
         return np.concatenate(factor)
+
+    def _metabolic_jacobians(self, e: Evaluation) -> tuple[np.ndarray, np.ndarray]:
+        """d(tau_i q'_i)/dx and d tau_i/dx of the real joints at every sample, (N, n_real, n)."""
+        real = self.real
+        dtau = e.dtau[:, e.positions(real)]
+        dpower = (e.v[:, real, None] * dtau
+                  + e.tau[:, real, None] * self._real_velocity_jacobian)
+        return dpower, dtau
 
     @property
     def least_squares(self) -> bool:
@@ -410,6 +423,16 @@ class Transcription:
                                     e.dtau[:, e.positions(self.real)],
                                     self._real_velocity_jacobian)
             out += cross_terms + cross_terms.T
+            # The exact curvature of the smoothed |.| terms minus the majorizer's that
+            # cost_factor put into L'L (negative: the majorizer lies above).
+            exact_p, _, exact_tau = metabolic_curvature(tau, vel, self.maintenance_heat(),
+                                                        self.task.metabolic.smoothing)
+            major_p, major_tau = metabolic_majorizer(tau, vel, self.maintenance_heat(),
+                                                     self.task.metabolic.smoothing)
+            for jac, excess in zip(self._metabolic_jacobians(e),
+                                   (major_p - exact_p, major_tau - exact_tau), strict=True):
+                rows = (np.sqrt(w * excess)[:, :, None] * jac).reshape(-1, self.n)
+                out -= rows.T @ rows
         for joint, weight in self.task.constraint_load_weight.items():
             rows = self.load_rows[joint]
             weights[:, rows] += 2.0 * weight * w * e.tau[:, rows]
