@@ -1,16 +1,22 @@
 """The metabolic cost's second-order model (eq. 12, smoothed |.|): the majorizing parabolas
 in the SQP's convex Hessian part, the exact Hessian kept, and the bundled human task."""
 
+import dataclasses
+
 import numpy as np
 import pytest
+from helpers import TASKS
 from test_transcription import transcription
 
+from fictload.planning.continuation import MIN_BUDGET, STAGES, continued, solve_continued
 from fictload.planning.costs import (
     metabolic_curvature,
     smooth_abs,
     smooth_abs_curvature,
     smooth_abs_majorizer,
 )
+from fictload.planning.guess import fit_control_points
+from fictload.planning.planner import plan
 
 
 @pytest.mark.parametrize("s", [1e-2, 1.0])
@@ -51,3 +57,36 @@ def test_cost_factor_holds_the_majorizer_and_the_hessian_stays_exact():
     excess = factor.T @ factor - convex
     assert np.linalg.eigvalsh(excess).min() >= -1e-9 * np.abs(excess).max()
     assert np.abs(excess).max() > 1e-3 * np.abs(convex).max()  # not the exact part
+
+
+def test_continuation_runs_its_stages_within_the_cap_and_ends_on_the_tasks_smoothing():
+    tr = transcription("metabolic")
+    task = tr.task
+    x0 = tr.vector(fit_control_points(tr, np.tile(
+        np.linspace(0.0, 0.3, len(tr.times))[:, None], (1, tr.nv))))
+    options = dataclasses.replace(task.solver, name="sqp", max_iter=60)
+    assert continued(tr, "sqp", options)
+    assert not continued(tr, "slsqp", options)
+    assert not continued(tr, "sqp", dataclasses.replace(options, max_iter=MIN_BUDGET - 1))
+    assert not continued(transcription("energy"), "sqp", options)
+    result, history = solve_continued(tr, x0, "sqp", options)
+    assert "smoothing continuation" in result.message
+    assert f"s = {STAGES[0] * task.metabolic.smoothing:g}" in result.message
+    assert result.iterations <= options.max_iter
+    numbers = [record["iteration"] for record in history]
+    assert numbers == sorted(numbers) and numbers[-1] == result.iterations
+    # The last stage is the task as stated: its cost at its own smoothing.
+    assert result.f == pytest.approx(tr.objective(result.x)[0], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_human_metabolic_plan_reaches_the_best_known_cost_within_its_cap():
+    """The bundled task with the SQP (~80 s CPU): at most 200.5 J (an independent IPOPT
+    solve with lifted |.| terms converged to 199.75), feasible, within the task's cap.
+    Measured: 199.80 after 200 iterations, KKT residual 1.5e-3 (iteration_limit: see
+    NOTES / the README's 'Metabolic cost and the SQP')."""
+    result = plan(TASKS / "human_lever_pull.yaml", solver="sqp")
+    assert result.status in {"optimal", "iteration_limit"}
+    assert result.iterations <= result.task.solver.max_iter
+    assert result.cost <= 200.5
+    assert max(v["max"] for v in result.violations.values()) <= 10 * result.task.solver.feasibility

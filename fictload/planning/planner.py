@@ -361,14 +361,14 @@ def _solve(transcription: Transcription, x0: np.ndarray, name: str, options: Sol
            ) -> tuple[SQPResult, list[dict[str, float]], dict[str, dict[str, object]]]:
     """One optimisation from x0 within ``options`` (its cap is what is left of the
     task's): the solver's result, its history and the violations."""
-    from .nlp import solve_transcription
+    from .continuation import solve_continued
 
     # The solvers see the cost scaled to 1 at the start, so that their tolerances are
     # relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
     transcription.cost_scale = 1.0
     value0 = transcription.objective(x0)[0]
     transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_transcription(transcription, x0, name, options, progress)
+    solution, history = solve_continued(transcription, x0, name, options, progress)
     transcription.cost_scale = 1.0
     return solution, history, measure_violations(transcription, solution.x)
 
