@@ -83,8 +83,8 @@ def test_continuation_runs_its_stages_within_the_cap_and_ends_on_the_tasks_smoot
 def test_human_metabolic_plan_reaches_the_best_known_cost_within_its_cap():
     """The bundled task with the SQP (~80 s CPU): at most 200.5 J (an independent IPOPT
     solve with lifted |.| terms converged to 199.75), feasible, within the task's cap.
-    Measured: 199.80 after 200 iterations, KKT residual 1.5e-3 (iteration_limit: see
-    NOTES / the README's 'Metabolic cost and the SQP')."""
+    Measured: 199.80 after 200 iterations, KKT residual 1.5e-3, so ``iteration_limit``:
+    the KKT test (1e-6) is not met within the cap (:mod:`fictload.planning.continuation`)."""
     result = plan(TASKS / "human_lever_pull.yaml", solver="sqp")
     assert result.status in {"optimal", "iteration_limit"}
     assert result.iterations <= result.task.solver.max_iter

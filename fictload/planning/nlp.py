@@ -28,10 +28,10 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     residual so the solver can use Gauss–Newton. The metabolic cost is handed over as an
     objective, with a residual of zeros whose Jacobian is :meth:`Transcription.cost_factor`:
     it adds nothing to the cost or its gradient, but the SQP's Gauss–Newton matrix
-    ``J_r'J_r`` is then the convex part of the cost's exact Hessian (the smoothed |.|
-    terms' curvature, ~1/smoothing where they bend), and ``second_order`` the rest.
-    (Neither this nor damped BFGS converges on the bundled human metabolic task within
-    its 200 iterations: the README's "Metabolic cost and the SQP".)
+    ``J_r'J_r`` is then a convex model of the cost's curvature (each smoothed |.| term's
+    majorizing parabola, :func:`~fictload.planning.costs.smooth_abs_majorizer`), and
+    ``second_order`` the rest of the exact Hessian. The SQP's metabolic solves are
+    continued in the smoothing (:mod:`fictload.planning.continuation`).
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
