@@ -125,3 +125,60 @@ def test_parent_frame_differs_from_child_by_joint_rotation():
         c, s = np.cos(q3[k, 2]), np.sin(q3[k, 2])
         rotated = np.array([[c, -s], [s, c]]) @ lc.wrench[k, :2]
         assert np.allclose(rotated, lp.wrench[k, :2], atol=1e-9)
+
+
+def test_dae_judges_forward_error_by_the_samples_conditioning():
+    """The human sine motion passes a near-singular pose (cond(M) ~ 3e11 at one sample):
+    there the DAE's accelerations differ by ~4e-4 from round-off alone, which the check must
+    allow; a wrong multiplier must still fail."""
+    from helpers import TASKS
+
+    from fictload.planning.task import load_task, task_models
+
+    task = load_task(TASKS / "human_lever_pull.yaml")
+    extended, original = task_models(task)
+    t = np.linspace(0.0, task.duration, task.samples)
+    q, v, a = sine_motion(original.lower, original.upper, task.duration)(t)
+    verifier = Verifier(original, extended, task.loads)
+    check = verifier.dae(q, v, a)
+    assert check.passed, check.line()
+    assert "worst cond(M) 2.9e+11 at sample 12" in check.detail
+
+    torques = verifier.dyn1.torques
+
+    def wrong_multiplier(Q, V, A):
+        out = torques(Q, V, A).copy()
+        out[:, extended.fictitious_indices[0]] *= 1.0 + 1e-6
+        return out
+
+    verifier.dyn1.torques = wrong_multiplier
+    assert not verifier.dae(q, v, a).passed
+
+
+def test_verify_motion_keeps_clear_of_singular_poses_and_replay_still_catches_errors():
+    """The human shoulder locks at 90 degrees of abduction (cond(M) 3e11 on sine seed 0):
+    the test motion avoids such poses, the replay passes on it, and a 1e-5 relative torque
+    error at one joint still fails the replay on its finest intervals."""
+    from helpers import TASKS
+
+    from fictload.mechanics.verify import regular_sine_motion
+    from fictload.planning.task import load_task, task_models
+
+    task = load_task(TASKS / "human_lever_pull.yaml")
+    extended, original = task_models(task)
+    motion, seed, condition = regular_sine_motion(original, task.duration)
+    assert seed > 0 and condition <= 1e7
+    verifier = Verifier(original, extended, task.loads)
+    check = verifier.replay(motion, task.duration)
+    assert check.passed, check.line()
+
+    torques = verifier.dyn0.torques
+
+    def wrong(q, v, a):
+        out = torques(q, v, a).copy()
+        out[:, 5] *= 1.0 + 1e-5
+        return out
+
+    verifier.dyn0.torques = wrong
+    failed = verifier.replay(motion, task.duration)
+    assert not failed.passed and np.isfinite(failed.error), failed.line()
