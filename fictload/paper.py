@@ -210,11 +210,13 @@ class HumanReproduction:
     tables: dict[str, str]
 
 
-def reproduce_human(outdir: str | Path, solver: str | None = None, max_iter: int = 1000,
-                    plots: bool = True,
+def reproduce_human(outdir: str | Path, solver: str | None = None,
+                    max_iter: int | None = None, plots: bool = True,
                     progress: Callable[[str], None] | None = None) -> HumanReproduction:
     """Plan the lever pull with metabolic and with energy cost; write files, figures and the
-    Table-4-like elbow report (constraint loads at t = 0 split by source)."""
+    Table-4-like elbow report (constraint loads at t = 0 split by source).
+
+    ``solver`` and ``max_iter`` override the task files' (``None``: as the files state)."""
     from .planning.plots import plot_constraint_component, plot_stick_figure
 
     outdir = Path(outdir)
@@ -222,7 +224,8 @@ def reproduce_human(outdir: str | Path, solver: str | None = None, max_iter: int
     for name, file in (("lever pull, metabolic", "human_lever_pull.yaml"),
                        ("lever pull, energy", "human_lever_pull_energy.yaml")):
         task = load_task(TASKS / file)
-        task = task.with_changes(solver=replace(task.solver, max_iter=max_iter))
+        if max_iter is not None:
+            task = task.with_changes(solver=replace(task.solver, max_iter=max_iter))
         if progress:
             progress(f"== {name} ({file})")
         result = plan(task, solver=solver)

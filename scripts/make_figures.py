@@ -3,9 +3,9 @@
 Plans the README's tasks with the committed code, writes each result's figures, the
 headless-Chromium screenshots of its 3-D view (fictload.view.browser, as the view test
 does), and the recorded-motion comparison. The human figures come from the same run as the
-README's human tables (fictload.paper.reproduce_human, 1000 SLSQP iterations as in
-``./scripts/demo``; tens of minutes); ``--skip-human`` leaves them as they are,
-``--human-iterations N`` changes the iteration limit.
+README's human tables (fictload.paper.reproduce_human with the task files' solver and
+iteration cap, as ``./scripts/demo --human`` runs them; several minutes); ``--skip-human``
+leaves them as they are, ``--human-iterations N`` overrides the cap.
 
 Usage: .venv/bin/python scripts/make_figures.py [--skip-human] [--human-iterations N]
 """
@@ -73,9 +73,10 @@ def copy_figures(folder: Path, prefix: str, keep: tuple[str, ...], view_at) -> N
     shutil.copy(run.screenshots[f"view_{prefix}"], FIGURES / f"view_{prefix}.png")
 
 
-def human_figures(iterations: int) -> None:
+def human_figures(iterations: int | None) -> None:
     """The lever pull, metabolic and energy cost, as the README's human section reports it."""
-    say(f"== planning the human lever pull (2 costs, up to {iterations} iterations each)")
+    cap = "the task files' caps" if iterations is None else f"up to {iterations} iterations"
+    say(f"== planning the human lever pull (2 costs, {cap})")
     with tempfile.TemporaryDirectory() as tmp:
         run = reproduce_human(tmp, max_iter=iterations, progress=say)
         for case, prefix in zip(run.cases, ("human_metabolic", "human_energy"), strict=True):
@@ -113,6 +114,6 @@ if __name__ == "__main__":
         figures_of(*case)
     if "--skip-human" not in args:
         iterations = (int(args[args.index("--human-iterations") + 1])
-                      if "--human-iterations" in args else 1000)
+                      if "--human-iterations" in args else None)
         human_figures(iterations)
     say(f"wrote the figures in {FIGURES.relative_to(ROOT)}")

@@ -147,17 +147,17 @@ class SolverOptions:
     """How to solve the transcribed problem.
 
     Attributes:
-        name: ``slsqp`` (SciPy's SLSQP, the default) or ``sqp`` (ours, on ProxSuite
-            QPs). Neither is claimed to converge on every task: which one reaches
-            ``optimal`` on which bundled task, and how fast, is measured in the benchmark
-            record that the README quotes.
+        name: ``sqp`` (ours, on ProxSuite QPs, the default), ``slsqp`` (SciPy's SLSQP,
+            the baseline) or ``ipopt`` (through CasADi, optional). None is claimed to
+            converge on every task: which one reaches ``optimal`` on which bundled task,
+            and how fast, is measured in the benchmark record that the README quotes.
         max_iter: Iteration limit.
         tolerance: KKT (optimality) tolerance, relative.
         feasibility: Constraint-violation tolerance (on scaled constraints).
         hessian: ``gauss_newton`` (energy cost only) or ``bfgs``.
     """
 
-    name: str = "slsqp"
+    name: str = "sqp"
     max_iter: int = 200
     tolerance: float = 1e-6
     feasibility: float = 1e-6

@@ -14,5 +14,5 @@ path: {type: line, from: [-0.30, 0.10, 0.60], to: [-0.30, 0.10, 0.20], timing: q
 loads: [{link: tool, point: [0, 0, 0], force: [0, 0, 500], moment: [0, 0, 0], frame: world}]
 torque_limits: none
 initial_guess: auto
-solver: {name: slsqp, max_iter: 1000}
+solver: {max_iter: 1000}
 constraint_load_limits: {elbow_flex: {moment: 28.0}}   # |mx| at the elbow [N m]

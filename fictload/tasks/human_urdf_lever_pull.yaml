@@ -61,4 +61,4 @@ loads:
 gravity: [0, -9.81, 0]
 torque_limits: none
 initial_guess: auto
-solver: {name: slsqp, max_iter: 300}
+solver: {max_iter: 300}
