@@ -420,8 +420,9 @@ def large_residual_problem() -> NLPProblem:
 
 
 def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
-    """Large residuals at the optimum: Gauss-Newton crawls, the exact reduced Hessian not."""
-    options = SQPOptions(hessian="gauss_newton", tolerance=1e-9, max_iter=30)
+    """Large residuals at the optimum: Gauss-Newton converges linearly (20 iterations), the
+    exact reduced Hessian quadratically (4)."""
+    options = SQPOptions(hessian="gauss_newton", tolerance=1e-9, max_iter=12)
     exact = large_residual_problem()
     plain = dataclasses.replace(exact, second_order=None)
     slow, fast = solve_sqp(plain, np.zeros(3), options), solve_sqp(exact, np.zeros(3), options)

@@ -368,7 +368,7 @@ class Transcription:
         """``sum_i z_i grad^2 c_i`` over the kinds whose curvature needs no dynamics second
         derivatives (:attr:`ConstraintKind.gauss_newton`: the path rows), (n, n): what
         Gauss–Newton misses along the path tube. The curvature of the torques is
-        :meth:`second_order`'s business (it costs N (1 + 2 nv) RNEA derivatives).
+        :meth:`second_order`'s business (it costs N (1 + 2 n_free) RNEA derivatives).
         """
         out = np.zeros((self.n, self.n))
         if not len(z_in):
@@ -428,7 +428,7 @@ class Transcription:
 
         Pinocchio's Python bindings have no second-order RNEA derivatives, so the per-sample
         Hessian of ``phi_k = weights_k . tau(q, v, a)`` over (q, v, a) comes from forward
-        differences of the exact first derivatives (one batched call over ``N (1 + 2 nv)``
+        differences of the exact first derivatives (one batched call over ``N (1 + 2 n_free)``
         states, relative error ~1e-7): ``d^2 tau / da^2 = 0`` and ``d^2 tau / dv da = 0``
         (``d tau / da = M(q)``), the rest by perturbing q and v. It is then chained
         through the basis matrices.
@@ -439,24 +439,28 @@ class Transcription:
         """
         e = self.evaluate(x)
         N, nv = e.q.shape
+        cols = self.free
+        nf = len(cols)
+        # Only the free coordinates are perturbed (the fictitious ones stay at zero), so
+        # a call costs N (1 + 2 n_free) states.
         step = 1e-6
-        eye = step * np.eye(nv)
+        eye = step * np.eye(nv)[cols]  # (nf, nv)
         q = np.concatenate([e.q, (e.q[:, None] + eye).reshape(-1, nv),
-                            np.repeat(e.q, nv, axis=0)])
-        v = np.concatenate([e.v, np.repeat(e.v, nv, axis=0),
+                            np.repeat(e.q, nf, axis=0)])
+        v = np.concatenate([e.v, np.repeat(e.v, nf, axis=0),
                             (e.v[:, None] + eye).reshape(-1, nv)])
-        a = np.concatenate([e.a, np.repeat(e.a, nv, axis=0), np.repeat(e.a, nv, axis=0)])
+        a = np.concatenate([e.a, np.repeat(e.a, nf, axis=0), np.repeat(e.a, nf, axis=0)])
         d = self.dynamics.derivatives(q, v, a)
-        lam = np.concatenate([weights, np.repeat(weights, nv, axis=0),
-                              np.repeat(weights, nv, axis=0)])
-        # Gradients of phi over q, v, a at every state: (3, states, nv).
-        grads = np.stack([np.einsum("si,sij->sj", lam, m)
+        lam = np.concatenate([weights, np.repeat(weights, nf, axis=0),
+                              np.repeat(weights, nf, axis=0)])
+        # Gradients of phi over the free q, v, a at every state: (3, states, nf).
+        grads = np.stack([np.einsum("si,sij->sj", lam, m)[:, cols]
                           for m in (d.dtau_dq, d.dtau_dv, d.dtau_da)])
         base = grads[:, :N]
-        by_q = (grads[:, N:N + N * nv].reshape(3, N, nv, nv) - base[:, :, None]) / step
-        by_v = (grads[:, N + N * nv:].reshape(3, N, nv, nv) - base[:, :, None]) / step
+        by_q = (grads[:, N:N + N * nf].reshape(3, N, nf, nf) - base[:, :, None]) / step
+        by_v = (grads[:, N + N * nf:].reshape(3, N, nf, nf) - base[:, :, None]) / step
         # by_q[b, k, j, i] = d(grad_b phi)_i / d q_j.  Blocks H[k, b, i, c, j] (b, c: q v a).
-        hess = np.zeros((N, 3, nv, 3, nv))
+        hess = np.zeros((N, 3, nf, 3, nf))
         hess[:, 0, :, 0] = 0.5 * (by_q[0] + np.swapaxes(by_q[0], 1, 2))
         hess[:, 1, :, 1] = 0.5 * (by_v[1] + np.swapaxes(by_v[1], 1, 2))
         qv = 0.5 * (np.swapaxes(by_v[0], 1, 2) + by_q[1])  # d^2 phi / dq_i dv_j
@@ -464,11 +468,8 @@ class Transcription:
         hess[:, 1, :, 0] = np.swapaxes(qv, 1, 2)
         hess[:, 2, :, 0] = np.swapaxes(by_q[2], 1, 2)  # d^2 phi / da_i dq_j
         hess[:, 0, :, 2] = by_q[2]
-        cols = self.free
-        hess = hess[:, :, cols][:, :, :, :, cols]
-        basis = np.stack([self.B0, self.B1, self.B2])  # (3, N, nc)
-        out = np.einsum("bkc,kbiej,ekd->cidj", basis, hess, basis, optimize=True)
-        return out.reshape(self.n, self.n)
+        return _chained_through_support(np.stack([self.B0, self.B1, self.B2]), hess,
+                                        self.nc).reshape(self.n, self.n)
 
     def _constraint_load_rows(self) -> dict[str, list[int]]:
         """Fictitious force rows per joint used by constraint-load limits or costs."""
@@ -490,6 +491,38 @@ class Transcription:
                             f"with {prefix}x/{prefix}y/{prefix}z components at {joint} "
                             "(add them under 'fictitious')")
         return rows
+
+
+def _chained_through_support(basis: np.ndarray, hess: np.ndarray, nc: int) -> np.ndarray:
+    """``sum_k sum_{b,e} basis[b, k, c] hess[k, b, i, e, j] basis[e, k, d]``, (nc, m, nc, m).
+
+    Each sample's basis rows are nonzero on a window of degree + 1 control points only
+    (a B-spline's support), so each sample adds one dense (window x window) block: on
+    the human task this is ~10x cheaper than contracting over every control point.
+
+    Args:
+        basis: B0, B1, B2 stacked, shape (3, N, nc).
+        hess: Per-sample Hessian blocks over (q, q', q'') x joints, shape (N, 3, m, 3, m).
+        nc: Number of control points.
+    """
+    N, m = hess.shape[0], hess.shape[2]
+    nonzero = np.any(basis != 0.0, axis=0)  # (N, nc)
+    first = np.argmax(nonzero, axis=1)
+    last = nc - 1 - np.argmax(nonzero[:, ::-1], axis=1)
+    width = int(np.max(last - first)) + 1
+    start = np.minimum(first, nc - width)
+    window = start[:, None] + np.arange(width)  # (N, width)
+    local = np.take_along_axis(basis, window[None], axis=2)  # (3, N, width)
+    local = np.ascontiguousarray(np.transpose(local, (1, 0, 2)))  # (N, 3, width)
+    # [k, c, i, e, j] then [k, c, i, j, d]
+    left = np.matmul(np.swapaxes(local, 1, 2), hess.reshape(N, 3, -1)).reshape(
+        N, width, m, 3, m)
+    blocks = np.matmul(np.swapaxes(left, 3, 4), local[:, None, None])
+    out = np.zeros((nc, m, nc, m))
+    for k in range(N):
+        rows = slice(start[k], start[k] + width)
+        out[rows, :, rows, :] += np.transpose(blocks[k], (0, 1, 3, 2))
+    return out
 
 
 def _scatter(values: np.ndarray, real: np.ndarray, free: np.ndarray) -> np.ndarray:

@@ -21,6 +21,14 @@ Variable bounds are handed to ProxSuite as ordinary rows (identity rows), not th
 PRIMAL_INFEASIBLE on feasible SQP QPs when warm-started. Each solve is warm-started from
 the previous multipliers. A warm solve that stops at the cap or breaks complementarity is
 repeated cold; a warm infeasibility certificate stands (see :meth:`DenseQP.solve`).
+
+Two exact shortcuts come first. Equality rows that tie two variables (``x_j - x_i = b``,
+the rest-to-rest rows) are eliminated (:class:`Ties`): fewer variables and rows, and no
+duplicate active bounds of tied variables, whose dependence left the multipliers
+degenerate. And the rows active at the previous solve are tried as the active set
+(:meth:`DenseQP._predicted`, a linear solve); when that guess satisfies every row with
+multipliers of the right signs it is the solution, ProxSuite starts from it and
+confirms it without iterating (second-order corrections and the steps near convergence).
 The measurements behind these choices are in ``benchmarks/solver-tuning.md``.
 
 Multiplier sign convention (ProxSuite's)::
@@ -38,6 +46,7 @@ import types
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve, solve_triangular
 
 from ..exceptions import SolverError
 
@@ -105,6 +114,91 @@ class QPSolution:
     rows: int
 
 
+@dataclass(frozen=True)
+class Ties:
+    """Equality rows ``a (x_j - x_i) = b`` that tie variables together (rest-to-rest).
+
+    The tied variables of a group differ by constants, ``x = Z u + d(b)`` with one reduced
+    variable ``u`` per group, so the rows can be eliminated instead of handed to ProxSuite:
+    the QP loses ``n_eq`` variables and ``n_eq`` rows, and the duplicate bounds of tied
+    variables, which made the active rows linearly dependent (degenerate multipliers).
+
+    Attributes:
+        group: Reduced variable of every variable, shape (n,).
+        parent: The variable each one is tied to (itself for a group's first), shape (n,).
+        row: The equality row tying it to its parent (-1 for a group's first), shape (n,).
+        sign: ``x - x_parent = sign * b[row]``, shape (n,).
+        order: Variables in an order that visits parents first, shape (n,).
+    """
+
+    group: np.ndarray
+    parent: np.ndarray
+    row: np.ndarray
+    sign: np.ndarray
+    order: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of reduced variables."""
+        return int(self.group.max(initial=-1)) + 1
+
+    @staticmethod
+    def of(A: np.ndarray) -> Ties | None:
+        """The ties of ``A``, or None unless every row ties two variables and no row is
+        implied by the others."""
+        m, n = A.shape
+        if m == 0:
+            return None
+        nonzero = A != 0.0
+        if not np.all(nonzero.sum(axis=1) == 2):
+            return None
+        cols = np.nonzero(nonzero)[1].reshape(m, 2)
+        first, second = A[np.arange(m), cols[:, 0]], A[np.arange(m), cols[:, 1]]
+        if not np.all(first == -second):
+            return None
+        neighbours: list[list[tuple[int, int, float]]] = [[] for _ in range(n)]
+        for k, (i, j) in enumerate(cols):
+            # a (x_j - x_i) = b with a = A[k, j]: x_j - x_i = b / a.
+            a = float(A[k, j])
+            neighbours[i].append((int(j), k, 1.0 / a))
+            neighbours[j].append((int(i), k, -1.0 / a))
+        group, parent = np.full(n, -1), np.arange(n)
+        row, sign = np.full(n, -1), np.zeros(n)
+        order: list[int] = []
+        count = 0
+        for start in range(n):
+            if group[start] >= 0:
+                continue
+            group[start] = count
+            queue = [start]
+            while queue:
+                v = queue.pop()
+                order.append(v)
+                for w, k, factor in neighbours[v]:
+                    if k == row[v]:
+                        continue
+                    if group[w] >= 0:
+                        return None  # a cycle: some row is implied by the others
+                    group[w], parent[w], row[w], sign[w] = count, v, k, factor
+                    queue.append(w)
+            count += 1
+        return Ties(group=group, parent=parent, row=row, sign=sign, order=np.array(order))
+
+    def offsets(self, b: np.ndarray) -> np.ndarray:
+        """``d`` of ``x = Z u + d`` (zero on each group's first variable), shape (n,)."""
+        d = np.zeros(len(self.group))
+        for v in self.order:
+            if self.row[v] >= 0:
+                d[v] = d[self.parent[v]] + self.sign[v] * b[self.row[v]]
+        return d
+
+    def basis(self) -> np.ndarray:
+        """``Z``, shape (n, count): 1 where a variable belongs to a group."""
+        Z = np.zeros((len(self.group), self.count))
+        Z[np.arange(len(self.group)), self.group] = 1.0
+        return Z
+
+
 class DenseQP:
     """Repeated dense QPs of fixed dimensions, solved by ProxSuite on a working set of rows.
 
@@ -127,6 +221,10 @@ class DenseQP:
 
     #: Outer-iteration cap of a cold re-solve after a failed warm solve.
     RETRY_OUTER = 20
+    #: Try the previous active set first (:meth:`_predicted`); exact either way.
+    PREDICT = True
+    #: Eliminate equality rows that tie variables (:class:`Ties`); exact either way.
+    ELIMINATE = True
 
     def __init__(self, n: int, n_eq: int, n_in: int, *, tol: float = 1e-8,
                  max_iter: int = 200, max_iter_in: int = 50,
@@ -138,6 +236,10 @@ class DenseQP:
         self.detect_infeasibility = detect_infeasibility
         self.screening = screening
         self.max_radius = max_radius
+        # Equality rows that tie variables are eliminated (see :class:`Ties`): the reduced
+        # QP is solved by an inner DenseQP, created for the first A that has ties.
+        self._ties_of: tuple[bytes, Ties | None] | None = None
+        self._reduced: DenseQP | None = None
         self._identity = np.eye(n)
         self._proxqp = portable_proxsuite()
         # Memory of the last successful solve: multipliers of every row and its step length.
@@ -173,6 +275,53 @@ class DenseQP:
         radius += 10.0 * self.tol
         return np.flatnonzero((distance <= radius) | (self._z != 0.0))
 
+    def _predicted(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
+                   G: np.ndarray, lo: np.ndarray, up: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The QP's solution ``(x, y, z)`` if the rows active at the last solve (on the
+        sides their multipliers point at) are its active set, else None.
+
+        With that guess the KKT conditions are a linear system (range-space method, ``H``
+        positive definite); the guess is right exactly when the solution satisfies every
+        left-out row and its multipliers have the right signs, and then it *is* the QP's
+        solution. SQP steps near convergence and second-order corrections (same matrices,
+        shifted constants) keep their active set.
+        """
+        if self._y is None:
+            return None
+        z = self._z
+        # ProxSuite leaves multipliers of ~1e-30 on inactive rows.
+        active = np.flatnonzero(np.abs(z) > 1e-14 * max(1.0, float(np.max(np.abs(z)))))
+        upper = z[active] > 0.0
+        side = np.where(upper, up[active], lo[active])
+        if np.any(np.abs(side) >= BIG):
+            return None
+        M = np.vstack([A, G[active]])
+        try:
+            factor = cho_factor(H, lower=True)
+            W = solve_triangular(factor[0], M.T, lower=True)  # L^-1 M'
+            w = solve_triangular(factor[0], g, lower=True)  # L^-1 g
+            # M x = rhs with x = -H^-1 (g + M' lam):  (M H^-1 M') lam = -rhs - M H^-1 g.
+            lam = cho_solve(cho_factor(W.T @ W), -np.concatenate([b, side]) - W.T @ w)
+        except LinAlgError:
+            return None  # H not positive definite or dependent active rows
+        x = -solve_triangular(factor[0], w + W @ lam, lower=True, trans="T")
+        y, z_active = lam[: self.n_eq], lam[self.n_eq:]
+        wrong_sign = np.where(upper, -z_active, z_active)
+        values = G @ x
+        excess = np.maximum(lo - values, values - up)
+        excess[active] = 0.0
+        residual = H @ x + g + A.T @ y + G[active].T @ z_active
+        scale = max(1.0, float(np.max(np.abs(g), initial=0.0)))
+        if (np.max(wrong_sign, initial=0.0) > self.tol
+                or np.max(excess, initial=0.0) > self.tol
+                or np.max(np.abs(residual), initial=0.0) > self.tol * scale
+                or not np.all(np.isfinite(x))):
+            return None
+        z_full = np.zeros(self.n_in + self.n)
+        z_full[active] = z_active
+        return x, y, z_full
+
     def _complementary(self, results, G: np.ndarray, lower: np.ndarray,
                        upper: np.ndarray) -> bool:
         """Whether a solve succeeded with every multiplier on a row at the bound it points at.
@@ -193,6 +342,8 @@ class DenseQP:
               ub: np.ndarray) -> QPSolution:
         """Solves ``min 0.5 x'Hx + g'x  s.t.  Ax = b, lower <= Cx <= upper, lb <= x <= ub``.
 
+        Equality rows that only tie variables (:class:`Ties`) are eliminated first.
+
         Args:
             H: Hessian, shape (n, n), positive semidefinite.
             g: Linear term, shape (n,).
@@ -208,6 +359,49 @@ class DenseQP:
         Raises:
             SolverError: ProxSuite claims success with a non-finite solution.
         """
+        key = A.tobytes()
+        if self._ties_of is None or self._ties_of[0] != key:
+            self._ties_of = (key, Ties.of(A) if self.ELIMINATE else None)
+        ties = self._ties_of[1]
+        if ties is not None:
+            return self._solve_tied(ties, H, g, A, b, C, lower, upper, lb, ub)
+        return self._solve_rows(H, g, A, b, C, lower, upper, lb, ub)
+
+    def _solve_tied(self, ties: Ties, H: np.ndarray, g: np.ndarray, A: np.ndarray,
+                    b: np.ndarray, C: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+                    lb: np.ndarray, ub: np.ndarray) -> QPSolution:
+        """:meth:`solve` in the reduced variables ``u`` of ``x = Z u + d``."""
+        Z, d = ties.basis(), ties.offsets(b)
+        count = ties.count
+        if self._reduced is None or self._reduced.n != count:
+            self._reduced = DenseQP(count, 0, self.n_in, tol=self.tol, max_iter=self.max_iter,
+                                    max_iter_in=self.max_iter_in,
+                                    detect_infeasibility=self.detect_infeasibility,
+                                    screening=self.screening, max_radius=self.max_radius)
+        # A group's bound is its tightest member's; that member gets the multiplier.
+        low, high = np.clip(lb, -BIG, BIG) - d, np.clip(ub, -BIG, BIG) - d
+        lb_u, ub_u = np.full(count, -BIG), np.full(count, BIG)
+        np.maximum.at(lb_u, ties.group, low)
+        np.minimum.at(ub_u, ties.group, high)
+        shift = C @ d
+        sol = self._reduced.solve(Z.T @ H @ Z, Z.T @ (g + H @ d), np.zeros((0, count)),
+                                  np.zeros(0), C @ Z, lower - shift, upper - shift, lb_u, ub_u)
+        x = Z @ sol.x + d
+        z_box = np.zeros(self.n)
+        for u in np.flatnonzero(sol.z_box):
+            members = np.flatnonzero(ties.group == u)
+            binding = np.argmax(low[members]) if sol.z_box[u] < 0.0 else np.argmin(high[members])
+            z_box[members[binding]] = sol.z_box[u]
+        # H x + g + C'z + z_box lies in the range of A' (Z' of it vanishes): y solves it.
+        rest = -(H @ x + g + C.T @ sol.z_in + z_box)
+        y = np.linalg.solve(A @ A.T, A @ rest)
+        return QPSolution(solved=sol.solved, status=sol.status, iterations=sol.iterations,
+                          x=x, y=y, z_in=sol.z_in, z_box=z_box, rows=sol.rows)
+
+    def _solve_rows(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
+                    C: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
+                    ub: np.ndarray) -> QPSolution:
+        """:meth:`solve` with every row handed to ProxSuite (on a working set)."""
         G = np.vstack([C, self._identity])
         lo = np.clip(np.concatenate([lower, lb]), -BIG, BIG)
         up = np.clip(np.concatenate([upper, ub]), -BIG, BIG)
@@ -215,6 +409,9 @@ class DenseQP:
         x = np.zeros(self.n)
         y = self._y if self._y is not None else np.zeros(self.n_eq)
         z = self._z
+        predicted = self._predicted(H, g, A, b, G, lo, up) if self.PREDICT else None
+        if predicted is not None:
+            x, y, z = predicted
         iterations = 0
         while True:
             rows, low, high = G[work], lo[work], up[work]
