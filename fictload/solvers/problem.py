@@ -190,6 +190,12 @@ class SQPOptions:
             violated on redundant chains.
         newton_floor: With ``problem.second_order``: least curvature of the exact reduced
             Hessian relative to Gauss-Newton's (:meth:`_SQPSolver._newton_hessian`).
+        newton_floor_decay: Factor on the floor after each whole Newton step that did not
+            halve the KKT residual (linear convergence: the floor shortens steps along
+            flat directions); a cut step restores ``newton_floor``.
+        newton_floor_min: Least floor the decay reaches (capped by ``newton_floor``); lower
+            ones made the QPs so ill-conditioned that ProxSuite iterations grew fourfold on
+            a planar chain.
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (too
             low a cap keeps ProxSuite from certifying infeasible QPs).
@@ -218,6 +224,8 @@ class SQPOptions:
     second_order_correction: bool = True
     max_corrections: int = 8
     newton_floor: float = 0.1
+    newton_floor_decay: float = 0.3
+    newton_floor_min: float = 0.01
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
@@ -232,6 +240,8 @@ class SQPOptions:
         if (self.max_iter < 0 or self.max_line_search < 1 or self.qp_max_iter < 1
                 or self.qp_max_inner_iter < 1):
             raise ValueError("max_iter must be >= 0; max_line_search and the qp caps >= 1")
+        if not (0.0 < self.newton_floor_decay <= 1.0 and self.newton_floor_min > 0.0):
+            raise ValueError("need 0 < newton_floor_decay <= 1 and newton_floor_min > 0")
 
 
 @dataclass(frozen=True)

@@ -121,6 +121,8 @@ class _SQPState:
     damping: float = 0.0
     newton: bool = False  # the current B is the exact reduced Hessian
     full_step: bool = False  # the last line search accepted (nearly) the full step
+    floor: float = 0.1  # the Newton floor in use (see SQPOptions.newton_floor_decay)
+    last_kkt: float = np.inf  # KKT residual of the previous iterate
     recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
     n_evaluations: int = 1
     history: list[IterationInfo] = field(default_factory=list)
@@ -402,7 +404,7 @@ class _SQPSolver:
             state.newton = self.problem.second_order is not None and state.full_step
             if state.newton:
                 state.B = self._newton_hessian(new, mult, self._active_rows(mult),
-                                               gauss_newton, state.B)
+                                               gauss_newton, state.B, state.floor)
             return
         old = state.ev
         s = new.x - old.x
@@ -425,13 +427,15 @@ class _SQPSolver:
                                self.problem.n_in + np.flatnonzero(np.abs(mult.box) > floor)])
 
     def _newton_hessian(self, ev: Evaluation, mult: Multipliers, active: np.ndarray,
-                        gauss_newton: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+                        gauss_newton: np.ndarray, fallback: np.ndarray,
+                        floor: float | None = None) -> np.ndarray:
         """Exact Lagrangian Hessian on the null space Z of the active constraints.
 
         ``B = Z M Z' + Q G Q`` with ``G`` the Gauss-Newton matrix in use (``fallback``),
         ``Q = I - ZZ'`` and ``M`` the reduced exact Hessian ``Z'HZ`` with its curvature
         floored *relative to Gauss-Newton's*: the generalised eigenvalues of
-        ``(Z'HZ, Z'GZ)`` are raised to at least ``options.newton_floor``. The reduced
+        ``(Z'HZ, Z'GZ)`` are raised to at least ``floor`` (``options.newton_floor``,
+        lowered while uncut Newton steps converge only linearly). The reduced
         Hessian is what decides convergence: with Gauss-Newton alone it converged linearly
         on planning problems, whose torques are large residuals. An absolute eigenvalue
         floor let directions of small or negative exact curvature produce steps of several
@@ -459,7 +463,8 @@ class _SQPSolver:
         scaled = np.linalg.solve(factor, np.linalg.solve(factor, Z.T @ exact @ Z).T)
         values, vectors = np.linalg.eigh(0.5 * (scaled + scaled.T))
         lifted = factor @ vectors
-        reduced = (lifted * np.maximum(values, self.options.newton_floor)) @ lifted.T
+        floor = self.options.newton_floor if floor is None else floor
+        reduced = (lifted * np.maximum(values, floor)) @ lifted.T
         Q = np.eye(n) - Z @ Z.T
         B = Z @ reduced @ Z.T + Q @ fallback @ Q
         return 0.5 * (B + B.T)
@@ -476,7 +481,7 @@ class _SQPSolver:
         if not ev.finite:
             raise ValueError("objective, gradient or constraints are not finite at x0")
         B = self._gauss_newton(ev) if opts.hessian == "gauss_newton" else np.eye(pb.n)
-        state = _SQPState(ev=ev, B=B, penalty=opts.initial_penalty)
+        state = _SQPState(ev=ev, B=B, penalty=opts.initial_penalty, floor=opts.newton_floor)
         if opts.verbose:
             print(IterationInfo.header())
 
@@ -525,6 +530,16 @@ class _SQPSolver:
                 # Newton steps only after a step the line search did not cut: far from the
                 # solution (cut steps) the exact curvature misguides, Gauss-Newton does not.
                 state.full_step = alpha >= 0.5
+                # A floored reduced Hessian shortens the steps along flat directions (a
+                # redundant arm's self-motion): whole Newton steps that do not halve the
+                # KKT residual lower the floor, a cut step restores it.
+                if alpha < 0.5 or not state.newton:
+                    state.floor = self.options.newton_floor
+                elif alpha == 1.0 and kkt > 0.5 * state.last_kkt:
+                    state.floor = max(state.floor * self.options.newton_floor_decay,
+                                      min(self.options.newton_floor_min,
+                                          self.options.newton_floor))
+            state.last_kkt = kkt
             self._updated_hessian(state, new, mult)
             state.ev, state.penalty = new, penalty
         raise AssertionError("unreachable: the loop returns at k == max_iter")
