@@ -54,7 +54,7 @@ def test_task_loads_and_model_builds(task, robot):
     assert task.model.name == "human.urdf"
     assert task.keep == KEEP
     assert task.cost == "energy" and task.torque_limits is None and task.samples == 41
-    assert task.solver.name == "slsqp" and task.solver.max_iter == 300
+    assert task.solver.name == "sqp" and task.solver.max_iter == 300
     assert robot.nv == 13 + 4
     assert [robot.names[i] for i in robot.real_indices] == list(KEEP)
     assert robot.sites["right_elbow_Z"].components == ("fx", "fy", "fz", "mx")
