@@ -166,7 +166,7 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
     script = Path(sys.executable).with_name("fictload")
     command = [sys.executable, str(script), "plan", str(task_file), "--solver", "sqp",
                "--no-plots", "-o"]
-    totals, setups, solves, status = [], [], [], None
+    totals, setups, solves, seeds, status = [], [], [], [], None
     for _ in range(repeats):
         with tempfile.TemporaryDirectory() as out:
             start = time.perf_counter()
@@ -175,6 +175,7 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
             summary = json.loads((Path(out) / "summary.json").read_text())
             setups.append(summary["setup_time_s"])
             solves.append(summary["wall_time_s"])
+            seeds.append(summary.get("seed_solve_time_s") or 0.0)
             status = summary["status"]
     # The imports are the same in every run: one run under ``-X importtime`` tells them.
     with tempfile.TemporaryDirectory() as out:
@@ -184,7 +185,8 @@ def end_to_end(task_file: Path, repeats: int) -> dict[str, Any]:
     total, imported = statistics.median(totals), statistics.median(imports)
     setup, solve = statistics.median(setups), statistics.median(solves)
     return {"status": status, "total_s": total, "import_s": imported, "setup_s": setup,
-            "solve_s": solve, "rest_s": total - imported - setup - solve,
+            "solve_s": solve, "seed_solve_s": statistics.median(seeds),
+            "rest_s": total - imported - setup - solve,
             "totals_s": totals}
 
 
@@ -296,14 +298,19 @@ def markdown(data: dict[str, Any]) -> str:
     if data["end_to_end"]:
         lines += ["", "## End to end: `fictload plan TASK --solver sqp -o DIR --no-plots`", "",
                   "Wall time of the process (median of runs); imports from one run under "
-                  "`-X importtime`, setup and solve from the runs' `summary.json`; *rest* is "
-                  "what remains (interpreter start, files, outputs; on a busy machine the "
-                  "noise of the parts can make it negative).", "",
-                  "| task | status | total [s] | imports [s] | setup [s] | solve [s] | rest [s] |",
-                  "|---|---|---|---|---|---|---|"]
+                  "`-X importtime`, setup and solve from the runs' `summary.json`: *setup* = "
+                  "the model, the static screen and building the seeds; *solve* = every "
+                  "solver iteration, of which *short solves* are the multi-start's (they "
+                  "count toward the task's iteration cap); *rest* is what remains "
+                  "(interpreter start, files, outputs; on a busy machine the noise of the "
+                  "parts can make it negative).", "",
+                  "| task | status | total [s] | imports [s] | setup [s] | solve [s] "
+                  "| of which short solves [s] | rest [s] |",
+                  "|---|---|---|---|---|---|---|---|"]
         for task, e in data["end_to_end"].items():
             lines.append(f"| {task} | {e['status']} | {e['total_s']:.2f} | {e['import_s']:.2f} "
-                         f"| {e['setup_s']:.2f} | {e['solve_s']:.2f} | {e['rest_s']:.2f} |")
+                         f"| {e['setup_s']:.2f} | {e['solve_s']:.2f} "
+                         f"| {e.get('seed_solve_s', float('nan')):.2f} | {e['rest_s']:.2f} |")
     if data["under_load"]:
         lines += ["", "## Beside one busy process (solve [s], median)", "",
                   "BLAS/OpenMP pools pinned to one thread (the default) or left to BLAS "
