@@ -23,11 +23,12 @@ def test_planner_markdown_shows_ratios_to_ipopt_and_the_end_to_end_split():
     data = {**record.header(), "ipopt_max_iter": 3000,
             "cases": {"3R 1 N": {"sqp": entry, "ipopt": {**entry, "ratio_to_ipopt": 1.0}}},
             "end_to_end": {"3R 1 N": {"status": "optimal", "total_s": 3.0, "import_s": 1.0,
-                                      "setup_s": 1.5, "solve_s": 0.2, "rest_s": 0.3}},
+                                      "setup_s": 1.5, "solve_s": 0.2, "seed_solve_s": 0.1,
+                                      "rest_s": 0.3}},
             "under_load": {}}
     text = planner.markdown(data)
     assert "| 3R 1 N | 39 | sqp | optimal | 13 | 2 | 0.200 | 0.100 | 0.50 | 0.50 |" in text
-    assert "| 3R 1 N | optimal | 3.00 | 1.00 | 1.50 | 0.20 | 0.30 |" in text
+    assert "| 3R 1 N | optimal | 3.00 | 1.00 | 1.50 | 0.20 | 0.10 | 0.30 |" in text
 
 
 def test_import_seconds_sums_top_level_imports_only():
