@@ -468,3 +468,28 @@ def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():
     Q = np.eye(4) - Z @ Z.T
     np.testing.assert_allclose(Q @ B @ Q, Q @ gauss_newton @ Q, atol=1e-12)
     np.testing.assert_allclose(B, B.T, atol=1e-14)
+
+
+def test_elastic_steps_never_use_the_newton_hessian():
+    """While infeasible (elastic mode) the active rows of an inconsistent linearisation
+    give no reduced Hessian: on the 3R task with a constraint-load bound, from the
+    `relative` seed, such an elastic QP once took ProxSuite 37,864 iterations."""
+    from helpers import TASKS
+
+    from fictload.planning.guess import seed_guess
+    from fictload.planning.nlp import solve_transcription
+    from fictload.planning.planner import effort_limits
+    from fictload.planning.task import load_task, task_models
+    from fictload.planning.transcription import Transcription
+
+    task = load_task(TASKS / "planar3r_pull_1N_fict_limit.yaml")
+    robot, _ = task_models(task)
+    effort = effort_limits(task, robot)
+    transcription = Transcription(task, robot, effort)
+    x0 = seed_guess("relative", task, robot, effort, transcription)
+    transcription.cost_scale = 1.0 / transcription.objective(x0)[0]
+    result, _ = solve_transcription(transcription, x0, "sqp",
+                                    dataclasses.replace(task.solver, max_iter=10))
+    assert any(info.elastic for info in result.history)
+    assert not any(info.elastic and info.hessian == "N" for info in result.history)
+    assert max(info.qp_iterations for info in result.history) < 2000

@@ -401,7 +401,13 @@ class _SQPSolver:
             scale = max(1.0, float(np.max(np.abs(np.diag(B)))))
             state.B = _positive_definite(B + state.damping * scale * np.eye(len(B)),
                                          self.options.gauss_newton_regularization)
-            state.newton = self.problem.second_order is not None and state.full_step
+            # Not for an elastic step (the next one is elastic while x stays infeasible): the
+            # null space of the "active" rows of an inconsistent linearisation is no
+            # reduced Hessian, and on the 3R task with a constraint-load bound such an
+            # elastic QP took ProxSuite 37,864 iterations (3 s of a 3.7 s short solve).
+            elastic_next = state.elastic and new.max_violation > self.options.feasibility
+            state.newton = (self.problem.second_order is not None and state.full_step
+                            and not elastic_next)
             if state.newton:
                 state.B = self._newton_hessian(new, mult, self._active_rows(mult),
                                                gauss_newton, state.B, state.floor)
