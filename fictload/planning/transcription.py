@@ -414,10 +414,9 @@ class Transcription:
             # Metabolic: phi'(p) (v d2tau + dtau dv' + dv dtau') + h phi'(tau) d2tau
             # (:func:`~fictload.planning.costs.metabolic_curvature`).
             tau, vel = e.tau[:, self.real], e.v[:, self.real]
-            _, drate_tau, _ = metabolic_rate(tau, vel, self.maintenance_heat(),
-                                             self.task.metabolic.smoothing)
-            _, slope_p, _ = metabolic_curvature(tau, vel, self.maintenance_heat(),
-                                                self.task.metabolic.smoothing)
+            heat, smoothing = self.maintenance_heat(), self.task.metabolic.smoothing
+            _, drate_tau, _ = metabolic_rate(tau, vel, heat, smoothing)
+            exact_p, slope_p, exact_tau = metabolic_curvature(tau, vel, heat, smoothing)
             weights[:, self.real] += w * drate_tau
             cross_terms = np.einsum("kj,kjn,kjm->nm", w * slope_p,
                                     e.dtau[:, e.positions(self.real)],
@@ -425,10 +424,7 @@ class Transcription:
             out += cross_terms + cross_terms.T
             # The exact curvature of the smoothed |.| terms minus the majorizer's that
             # cost_factor put into L'L (negative: the majorizer lies above).
-            exact_p, _, exact_tau = metabolic_curvature(tau, vel, self.maintenance_heat(),
-                                                        self.task.metabolic.smoothing)
-            major_p, major_tau = metabolic_majorizer(tau, vel, self.maintenance_heat(),
-                                                     self.task.metabolic.smoothing)
+            major_p, major_tau = metabolic_majorizer(tau, vel, heat, smoothing)
             for jac, excess in zip(self._metabolic_jacobians(e),
                                    (major_p - exact_p, major_tau - exact_tau), strict=True):
                 rows = (np.sqrt(w * excess)[:, :, None] * jac).reshape(-1, self.n)
