@@ -81,8 +81,8 @@ integrating a stiff (absurdly loaded) system for hours."""
 
 
 REPLAY_REFINEMENTS = 3
-"""Times a replay interval may be halved when its error exceeds the tolerance (0.1 s ->
-0.0125 s on a 2 s motion)."""
+"""Times a replay interval may be halved when its error exceeds a tenth of the tolerance
+(0.1 s -> 0.0125 s on a 2 s motion)."""
 
 
 class _ReplayBudget(Exception):
@@ -306,8 +306,7 @@ class Verifier:
         scale_l = max(1.0, float(np.abs(tau[:, fict]).max()))
         worst, worst_a, worst_l, worst_cond, worst_k = 0.0, 0.0, 0.0, 1.0, 0
         for k in range(len(q)):
-            mass = pin.crba(model, data, Q[k])
-            mass = np.triu(mass) + np.triu(mass, 1).T
+            mass = _mass_matrix(model, data, Q[k])
             bias = passive.gravity[k] + passive.external[k] + passive.joint[k] + \
                 (pin.nonLinearEffects(model, data, Q[k], V[k]) - passive.gravity[k])
             actuated = np.zeros(ext.nv)
@@ -337,6 +336,12 @@ class Verifier:
                      f"KKT solve: max |q'' error| {worst_a:.2e}, max |lambda + tau_fict| "
                      f"{worst_l:.2e}; q'' per sample against max(1e-8, 100 eps cond(M)), "
                      f"worst cond(M) {worst_cond:.1e} at sample {worst_k}")
+
+
+def _mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """The joint-space mass matrix at q, (nv, nv): CRBA fills only its upper triangle."""
+    mass = pin.crba(model, data, q)
+    return np.triu(mass) + np.triu(mass, 1).T
 
 
 def _ancestors(model: pin.Model, joint: int) -> set[int]:
@@ -400,8 +405,7 @@ def regular_sine_motion(robot: RobotModel, duration: float, max_condition: float
         q = sine_motion(robot.lower, robot.upper, duration, seed)(times)[0]
         worst = 0.0
         for qk in q:
-            mass = pin.crba(model, data, qk)
-            worst = max(worst, float(np.linalg.cond(np.triu(mass) + np.triu(mass, 1).T)))
+            worst = max(worst, float(np.linalg.cond(_mass_matrix(model, data, qk))))
             if worst > max_condition and best is not None and worst >= best[0]:
                 break
         if best is None or worst < best[0]:
