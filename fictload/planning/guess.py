@@ -295,12 +295,8 @@ def _short_solve(transcription: Transcription, x0: np.ndarray, solver: str,
                  options: SolverOptions, progress: Callable[[str], None] | None = None
                  ) -> tuple[np.ndarray, float, float, int, str]:
     """A few iterations from x0: (end point, unscaled cost, violation, iterations, status)."""
-    transcription.cost_scale = 1.0
-    transcription.cost_scale = 1.0 / max(transcription.objective(x0)[0], 1e-12)
-    try:
+    with transcription.unit_cost_at(x0):
         solution, _ = solve_transcription(transcription, x0, solver, options, progress)
-    finally:
-        transcription.cost_scale = 1.0
     x = solution.x
     return (x, float(transcription.objective(x)[0]), transcription.max_violation(x),
             solution.iterations, solution.status)

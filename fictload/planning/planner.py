@@ -421,13 +421,8 @@ def _solve(transcription: Transcription, x0: np.ndarray, name: str, options: Sol
     task's): the solver's result, its history and the violations."""
     from .continuation import solve_continued
 
-    # The solvers see the cost scaled to 1 at the start, so that their tolerances are
-    # relative whatever the loads (1 N or 10 kN differ by 1e3 in energy).
-    transcription.cost_scale = 1.0
-    value0 = transcription.objective(x0)[0]
-    transcription.cost_scale = 1.0 / max(value0, 1e-12)
-    solution, history = solve_continued(transcription, x0, name, options, progress)
-    transcription.cost_scale = 1.0
+    with transcription.unit_cost_at(x0):
+        solution, history = solve_continued(transcription, x0, name, options, progress)
     return solution, history, measure_violations(transcription, solution.x)
 
 

@@ -23,6 +23,9 @@ limits are control-point bounds (convex hull).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
 import numpy as np
 import pinocchio as pin
 
@@ -267,6 +270,18 @@ class Transcription:
         dpower = (e.v[:, real, None] * dtau
                   + e.tau[:, real, None] * self._real_velocity_jacobian)
         return dpower, dtau
+
+    @contextmanager
+    def unit_cost_at(self, x0: np.ndarray) -> Iterator[None]:
+        """Within the block the cost is scaled to 1 at ``x0`` (:attr:`cost_scale`), so that
+        the solvers' tolerances are relative whatever the loads (1 N or 10 kN differ by
+        1e3 in energy); afterwards it is unscaled again."""
+        self.cost_scale = 1.0
+        self.cost_scale = 1.0 / max(self.objective(x0)[0], 1e-12)
+        try:
+            yield
+        finally:
+            self.cost_scale = 1.0
 
     @property
     def least_squares(self) -> bool:
