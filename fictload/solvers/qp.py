@@ -221,8 +221,6 @@ class DenseQP:
 
     #: Outer-iteration cap of a cold re-solve after a failed warm solve.
     RETRY_OUTER = 20
-    #: Try the previous active set first (:meth:`_predicted`); exact either way.
-    PREDICT = True
     #: Eliminate equality rows that tie variables (:class:`Ties`); exact either way.
     ELIMINATE = True
 
@@ -409,7 +407,7 @@ class DenseQP:
         x = np.zeros(self.n)
         y = self._y if self._y is not None else np.zeros(self.n_eq)
         z = self._z
-        predicted = self._predicted(H, g, A, b, G, lo, up) if self.PREDICT else None
+        predicted = self._predicted(H, g, A, b, G, lo, up)
         if predicted is not None:
             x, y, z = predicted
         iterations = 0
