@@ -1,9 +1,9 @@
-"""Regenerate the README's figures in ``scripts/figures/`` (and the 3-D view screenshots).
+"""Regenerate the documentation's figures in ``docs/images/`` (and the 3-D view screenshots).
 
-Plans the README's tasks with the committed code, writes each result's figures, the
+Plans the documented tasks with the committed code, writes each result's figures, the
 headless-Chromium screenshots of its 3-D view (fictload.view.browser, as the view test
 does), and the recorded-motion comparison. The human figures come from the same run as the
-README's human tables (fictload.paper.reproduce_human with the task files' solver and
+human tables of docs/human.md (fictload.paper.reproduce_human with the task files' solver and
 iteration cap, as ``./scripts/demo --human`` runs them; several minutes); ``--skip-human``
 leaves them as they are, ``--human-iterations N`` overrides the cap.
 
@@ -31,7 +31,7 @@ from fictload.view import write_view
 from fictload.view.browser import Shot, capture, missing_browser
 
 ROOT = Path(__file__).resolve().parent.parent
-FIGURES = ROOT / "scripts" / "figures"
+FIGURES = ROOT / "docs" / "images"
 TASKS = ROOT / "fictload" / "tasks"
 MOTIONS = ROOT / "fictload" / "motions"
 
@@ -74,7 +74,7 @@ def copy_figures(folder: Path, prefix: str, keep: tuple[str, ...], view_at) -> N
 
 
 def human_figures(iterations: int | None) -> None:
-    """The lever pull, metabolic and energy cost, as the README's human section reports it."""
+    """The lever pull, metabolic and energy cost, as docs/human.md reports it."""
     cap = "the task files' caps" if iterations is None else f"up to {iterations} iterations"
     say(f"== planning the human lever pull (2 costs, {cap})")
     with tempfile.TemporaryDirectory() as tmp:
@@ -106,9 +106,24 @@ def recorded_figure() -> None:
                                FIGURES / "recorded_pull_1N_loads.png")
 
 
+def ur5_figure() -> None:
+    """The README's end-to-end job: the UR5's elbow loads along its bundled recording."""
+    from fictload.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        say("== fictload loads: the UR5's elbow along fictload/motions/ur5_recorded.csv")
+        status = main(["loads", "example-robot-data:ur_description/urdf/ur5_robot.urdf",
+                       "-f", "elbow_joint", "--motion", str(MOTIONS / "ur5_recorded.csv"),
+                       "--loads", str(MOTIONS / "ur5_payload.yaml"), "-o", tmp])
+        if status:
+            raise SystemExit(f"fictload loads exited {status}")
+        copy_figures(Path(tmp), "ur5_elbow", ("constraint_loads",), None)
+
+
 if __name__ == "__main__":
     FIGURES.mkdir(exist_ok=True)
     recorded_figure()
+    ur5_figure()
     args = sys.argv[1:]
     for case in CASES:
         figures_of(*case)
