@@ -1,7 +1,7 @@
 """Benchmark records: results with the date, commit and machine they were measured on.
 
 Each benchmark writes ``benchmarks/<name>.json`` (the data) and ``benchmarks/<name>.md``
-(tables generated from it, quoted by the README), so that no number is pasted by hand.
+(tables generated from it, included by the documentation site), so that no number is pasted by hand.
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ tolerances) with whatever is left, so the verdict and the cost are the task's. T
 iterations of every stage count towards the task's cap.
 
 The stages bring the SQP near a low optimum sooner; they do not change how slowly it then
-meets the KKT test at the task's smoothing (the README's "Metabolic cost and the SQP").
+meets the KKT test at the task's smoothing (docs/solvers.md, "Metabolic cost and the SQP").
 Only the ``sqp`` back end and the metabolic cost are continued; every other solve is
 :func:`~fictload.planning.nlp.solve_transcription` unchanged.
 """

@@ -150,7 +150,7 @@ class SolverOptions:
         name: ``sqp`` (ours, on ProxSuite QPs, the default), ``slsqp`` (SciPy's SLSQP,
             the baseline) or ``ipopt`` (through CasADi, optional). None is claimed to
             converge on every task: which one reaches ``optimal`` on which bundled task,
-            and how fast, is measured in the benchmark record that the README quotes.
+            and how fast, is measured in the benchmark record (benchmarks/planner.md).
         max_iter: Iteration limit.
         tolerance: KKT (optimality) tolerance, relative.
         feasibility: Constraint-violation tolerance (on scaled constraints).

@@ -1,6 +1,6 @@
 """DH table files (YAML or JSON): reading with validation, and writing.
 
-The file format is documented in the README ("DH table files"); :func:`load_table` validates
+The file format is documented in docs/formats.md ("DH table files"); :func:`load_table` validates
 a file and raises :class:`~fictload.exceptions.TableError` naming the file, the joint and the
 field; :func:`save_table` writes a table back in the same schema. The data model itself is
 in :mod:`fictload.robot.dh`.

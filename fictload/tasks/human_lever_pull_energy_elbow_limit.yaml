@@ -1,6 +1,6 @@
 # Elbow loads as a design objective: the energy lever pull with the varus/valgus moment at
 # the elbow (mx, measured by the fictitious revolute joint) bounded to 28 N m, half its
-# unbounded peak (56 N m). README: -50 % peak for +0.007 % energy.
+# unbounded peak (56 N m). docs/human.md: -50 % peak for +0.007 % energy.
 description: Lever pull of the paper's human example (500 N, 2 s, energy cost), elbow loads
 model: ../models/human21.yaml
 fictitious: [{at: elbow_flex, components: [fx, fy, fz, mx], frame: child}]

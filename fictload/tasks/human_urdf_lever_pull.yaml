@@ -22,7 +22,7 @@
 # gravity [0, -9.81, 0] (without it, fictload would use Pinocchio's (0, 0, -9.81), i.e.
 # towards the subject's left here).
 #
-# Model reduction: keep = torso + right arm (13 DOF, as in the README, "Fictitious joints
+# Model reduction: keep = torso + right arm (13 DOF, as in docs/fictitious.md, "Fictitious joints
 # on any URDF"); legs, neck and left arm are locked at 0 (upright, arms hanging, palms
 # forward), so the head and left arm move rigidly with middle_thorax.
 #
