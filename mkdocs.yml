@@ -40,7 +40,7 @@ markdown_extensions:
   - pymdownx.details
   # The committed benchmark records (benchmarks/*.md) and examples/ are included, not copied.
   - pymdownx.snippets:
-      base_path: ["."]
+      base_path: [!relative $config_dir]   # the top level, wherever mkdocs runs from
       check_paths: true
 plugins:
   - search
@@ -84,7 +84,7 @@ nav:
       - "Record: dynamics": benchmarks/dynamics.md
       - "Record: solver tuning": benchmarks/solver-tuning.md
   - API reference:
-      - fictload: reference/index.md
+      - Overview: reference/index.md
       - Robot models: reference/robot.md
       - Mechanics: reference/mechanics.md
       - Planning: reference/planning.md
