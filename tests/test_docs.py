@@ -11,6 +11,8 @@ The convention (also on docs/development.md):
   ``<!-- not run: REASON -->`` skips the block (a reason is required);
   ``<!-- exit: N -->`` expects exit status N from a console block's last command (0 otherwise);
   ``<!-- slow -->`` runs it only with ``-m slow`` (CI runs both);
+  ``<!-- output -->`` also compares a console block's output: each shown line, ``...`` standing
+  for any text, must appear in what the commands print, in order;
   ``<!-- needs: FEATURE -->`` skips it with the reason while FEATURE (a key of ``NEEDS``) is
   not there yet, and runs it as soon as it is.
 * Blocks run in a fresh folder that links the checkout's top-level folders (``fictload/``,
@@ -39,7 +41,7 @@ LINKED = ("fictload", "examples", "scripts", "urdf", "benchmarks", "docs")
 NEEDS = {
     "names": "import fictload; fictload.load_task('planar3r_pull_1N_fict')",
 }
-COMMENT = re.compile(r"^<!--\s*(not run|exit|slow|needs)\s*(?::\s*(.*?))?\s*-->$")
+COMMENT = re.compile(r"^<!--\s*(not run|exit|slow|needs|output)\s*(?::\s*(.*?))?\s*-->$")
 FENCE = re.compile(r"^(\s*)```+\s*([\w+-]*)")
 
 
@@ -111,6 +113,29 @@ def console_commands(code: str) -> list[str]:
     return commands
 
 
+def shown_output(code: str) -> list[str]:
+    """The output lines of a console block (those that are not commands or continuations)."""
+    shown, continued = [], False
+    for line in code.splitlines():
+        if line.startswith("$ ") or continued:
+            continued = line.rstrip().endswith("\\")
+            continue
+        if line.strip():
+            shown.append(line.rstrip())
+    return shown
+
+
+def assert_output_shown(block: Block, printed: str) -> None:
+    lines = printed.splitlines()
+    at = 0
+    for want in shown_output(block.code):
+        pattern = re.compile(".*".join(re.escape(part) for part in want.split("...")))
+        while at < len(lines) and not pattern.fullmatch(lines[at].rstrip()):
+            at += 1
+        assert at < len(lines), f"{block.name}: the docs show {want!r}, not printed:\n{printed}"
+        at += 1
+
+
 def script_of(block: Block) -> tuple[list[str], str]:
     """The interpreter and the text to run for a block."""
     kind = RUN[block.language]
@@ -180,6 +205,9 @@ def test_block_runs(block: Block, tmp_path: Path) -> None:
     assert proc.returncode == expected, (
         f"{block.name} exited {proc.returncode} (expected {expected})\n--- stdout\n"
         f"{proc.stdout[-3000:]}\n--- stderr\n{proc.stderr[-3000:]}")
+    if "output" in block.marks:
+        assert block.language == "console", f"{block.name}: only console blocks show output"
+        assert_output_shown(block, proc.stdout + proc.stderr)
 
 
 def test_readme_is_a_landing_page() -> None:
