@@ -15,9 +15,10 @@ The convention (also on docs/development.md):
   for any text, must appear in what the commands print, in order;
   ``<!-- needs: FEATURE -->`` skips it with the reason while FEATURE (a key of ``NEEDS``) is
   not there yet, and runs it as soon as it is.
-* Blocks run in a fresh folder that links the checkout's top-level folders (``fictload/``,
-  ``examples/``, ...), so paths written from the checkout's top level resolve and outputs land
-  in the temporary folder; ``.venv/bin`` comes first on PATH, so ``fictload`` is the CLI.
+* Blocks run in a fresh folder that links or copies the checkout's top-level folders
+  (``fictload/``, ``examples/``, ``scripts/``, ...), so paths written from the checkout's top
+  level resolve and outputs land in the temporary folder; ``.venv/bin`` comes first on PATH,
+  so ``fictload`` is the CLI.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from __future__ import annotations
 import ast
 import os
 import re
+import shutil
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -36,7 +38,10 @@ from helpers import ROOT
 DOCS = ROOT / "docs"
 PAGES = [ROOT / "README.md", *sorted(DOCS.rglob("*.md"))]
 RUN = {"python": "python", "bash": "bash", "sh": "bash", "shell": "bash", "console": "console"}
-LINKED = ("fictload", "examples", "scripts", "urdf", "benchmarks", "docs")
+# Read from the checkout through links; copied, so that a script that finds the top level from
+# its own path (scripts/*.py write benchmarks/, urdf/, ...) writes into the temporary folder.
+LINKED = ("fictload", "docs")
+COPIED = ("examples", "scripts", "urdf", "benchmarks")
 # A feature a block needs that may not be there yet, and the probe that says it is.
 NEEDS = {
     "names": "import fictload; fictload.load_task('planar3r_pull_1N_fict')",
@@ -151,6 +156,9 @@ def script_of(block: Block) -> tuple[list[str], str]:
 def workdir(tmp_path: Path) -> Path:
     for name in LINKED:
         (tmp_path / name).symlink_to(ROOT / name, target_is_directory=True)
+    for name in COPIED:
+        shutil.copytree(ROOT / name, tmp_path / name, symlinks=True,
+                        ignore=shutil.ignore_patterns("__pycache__"))
     return tmp_path
 
 
