@@ -11,6 +11,7 @@ exclude_docs: |
   hooks/
 hooks:
   - docs/hooks/sphinx_roles.py
+  - docs/hooks/api_reference.py
 validation:
   omitted_files: warn
   absolute_links: warn

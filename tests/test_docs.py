@@ -24,6 +24,7 @@ The convention (also on docs/development.md):
 from __future__ import annotations
 
 import ast
+import importlib.util
 import os
 import re
 import shutil
@@ -228,13 +229,20 @@ def test_readme_is_a_landing_page() -> None:
 
 
 def test_api_reference_covers_the_public_api() -> None:
-    """Every name of ``fictload.__all__`` is on a page of docs/reference/ (mkdocstrings)."""
+    """Every module that ``fictload/__init__.py`` exports from is on a page of docs/reference/
+    (the hook lists each module's exported names there), and ``__all__`` is those names."""
+    spec = importlib.util.spec_from_file_location("api_reference",
+                                                  DOCS / "hooks" / "api_reference.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    modules = hook.public_modules(ROOT)
+    pages = hook.claims(DOCS / "reference")
+    unclaimed = [m for m in modules if not any(hook.claimed(m, p) for p in pages.values())]
+    assert not unclaimed, f"modules on no page of docs/reference/ (add to a page's " \
+                          f"'<!-- api-reference: ... -->'): {unclaimed}"
     tree = ast.parse((ROOT / "fictload" / "__init__.py").read_text(encoding="utf-8"))
     exports = next(ast.literal_eval(node.value) for node in tree.body
                    if isinstance(node, ast.Assign)
                    and getattr(node.targets[0], "id", "") == "__all__")
-    listed = set()
-    for page in (DOCS / "reference").glob("*.md"):
-        listed |= set(re.findall(r"^\s+- (\w+)$", page.read_text(encoding="utf-8"), re.M))
-    missing = sorted(set(exports) - listed - {"__version__"})
-    assert not missing, f"public names missing from docs/reference/*.md: {missing}"
+    listed = {name for names in modules.values() for name in names}
+    assert set(exports) - {"__version__"} == listed
