@@ -67,6 +67,17 @@ def index(modules: dict[str, tuple[str, ...]], pages: dict[str, list[str]],
     return "\n".join(rows)
 
 
+def _nav_files(nav) -> list[str]:
+    """The page files of a MkDocs nav, in order."""
+    if isinstance(nav, str):
+        return [nav]
+    if isinstance(nav, dict):
+        return [f for value in nav.values() for f in _nav_files(value)]
+    if isinstance(nav, list):
+        return [f for item in nav for f in _nav_files(item)]
+    return []
+
+
 def on_page_markdown(markdown: str, page, config, **kwargs) -> str:
     if "api-reference" not in markdown:
         return markdown
@@ -74,7 +85,11 @@ def on_page_markdown(markdown: str, page, config, **kwargs) -> str:
     modules = public_modules(root)
     reference = Path(config["docs_dir"]) / "reference"
     if INDEX in markdown:
-        pages = claims(reference)
+        found = claims(reference)
+        order = [f.rsplit("/", 1)[-1] for f in _nav_files(config["nav"])
+                 if f.startswith("reference/")]
+        pages = {name: found[name] for name in sorted(found, key=lambda n: (
+            order.index(n) if n in order else len(order), n))}
         titles = {}
         for name in pages:
             heading = re.search(r"^# (.+)$", (reference / name).read_text(encoding="utf-8"), re.M)
