@@ -13,7 +13,9 @@ Two grids, two files each, so no table mixes them:
 * ``constraint_loads.csv`` / ``constraint_loads_dense.csv``: ``t``,
   ``<joint>:<component>`` for every requested component (reporting frame J), then
   ``<joint>:world_<c>`` for the six world-axis components of the full wrench (moments
-  about the joint origin), ``<joint>:origin_x|y|z`` [m], J's origin in the world, and
+  about the joint origin), ``<joint>:origin_x|y|z`` [m], J's origin in the world,
+  ``<joint>:quat_x|y|z|w``, J's orientation in the world (unit quaternion; the view turns
+  the measured components to world axes with it), and
   ``<joint>:<source>:<component>`` for source ``gravity``, ``external`` and ``inertial``
   (inertia and velocity terms): the split of each requested component, which sums to it.
 
@@ -243,6 +245,8 @@ def load_columns(source: Any, times: np.ndarray) -> dict[str, np.ndarray]:
         columns.update({f"{joint}:world_{c}": jl.wrench_world[:, [k]]
                         for k, c in enumerate(("fx", "fy", "fz", "mx", "my", "mz"))})
         columns.update({f"{joint}:origin_{c}": jl.frames[:, k, 3:4] for k, c in enumerate("xyz")})
+        quaternions = np.array([pin.Quaternion(frame[:3, :3]).coeffs() for frame in jl.frames])
+        columns.update({f"{joint}:quat_{c}": quaternions[:, [k]] for k, c in enumerate("xyzw")})
         columns.update({f"{joint}:{source_name}:{c}": part[:, [COMPONENT_INDEX[c]]]
                         for source_name, part in jl.by_source.items() for c in jl.components})
     return columns

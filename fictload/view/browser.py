@@ -1,4 +1,6 @@
-"""Open a view in headless Chromium: console errors and screenshots at chosen times.
+"""Open a view in headless Chromium: console errors, screenshots at chosen times (reached by
+seeking, as a user drags the slider), the animation clock after play, and where scene points
+fall on the screen.
 
 Uses Playwright for Python driving the system's Chromium (Debian package ``chromium``);
 Playwright's own browser download is never used. The flags keep a root, offline, GPU-less
@@ -13,6 +15,8 @@ import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+import numpy as np
 
 from ..exceptions import UsageError
 
@@ -49,16 +53,18 @@ def missing_browser() -> str | None:
 
 @dataclass(frozen=True)
 class Shot:
-    """One screenshot: at animation time ``time`` [s] with some groups hidden.
+    """One screenshot: at animation time ``time`` [s] with some parts hidden.
 
     Attributes:
         name: File name stem.
-        time: Animation time [s] (the animation is paused there).
-        hidden: Groups to hide (``robot``, ``arrows``, ``path_tube``, ``tip_trace``).
+        time: Animation time [s] to seek to (the animation stays paused), or ``None``: the
+            page as it opened (only for shots before any other).
+        hidden: Groups to hide (``robot``, ``arrows``, ``path_tube``, ``tip_trace``) or
+            single arrows (``arrows/<name>``).
     """
 
     name: str
-    time: float
+    time: float | None
     hidden: tuple[str, ...] = ()
 
 
@@ -69,21 +75,34 @@ class BrowserRun:
     Attributes:
         errors: Console errors and uncaught page errors, in order.
         screenshots: PNG file per shot name.
-        played: Animation time [s] reached after pressing play (the wait ends once it
-            passes 0.1 s, or after 20 s).
+        played: Animation time [s] reached after pressing play, once the shots were taken
+            (the wait ends once it passes 0.1 s, or after 20 s); ``None`` without play.
+        pixels: Pixel coordinates (x right, y down, from the top left) of the points
+            asked for, shape (M, 2) (the camera does not move between shots).
     """
 
     errors: list[str]
     screenshots: dict[str, Path]
-    played: float
+    played: float | None
+    pixels: np.ndarray
 
 
 GROUPS = ("robot", "arrows", "path_tube", "tip_trace")
 
 
 def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
-            size: tuple[int, int] = (1000, 700)) -> BrowserRun:
-    """Open ``html`` in headless Chromium, play it briefly, then take each shot.
+            size: tuple[int, int] = (1000, 700), play: bool = True,
+            points: np.ndarray | None = None) -> BrowserRun:
+    """Open ``html`` in headless Chromium, take each shot (seeking, never playing), then
+    press play and read how far the animation ran.
+
+    Args:
+        html: The view's HTML file.
+        shots: Screenshots to take, in order.
+        outdir: Folder for the PNG files.
+        size: Viewport width and height [px].
+        play: Press play after the shots and measure the animation clock.
+        points: Points in the scene's frame [m], shape (M, 3), to project to pixels.
 
     Raises:
         UsageError: No browser (see :func:`missing_browser`).
@@ -98,6 +117,7 @@ def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
     outdir.mkdir(parents=True, exist_ok=True)
     errors: list[str] = []
     files: dict[str, Path] = {}
+    played = None
     with tempfile.TemporaryDirectory(prefix="fictload-chromium-") as profile, \
             sync_playwright() as pw:
         browser = pw.chromium.launch_persistent_context(
@@ -109,20 +129,27 @@ def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
             page.on("pageerror", lambda exc: errors.append(f"page error: {exc}"))
             page.goto(Path(html).resolve().as_uri())
             page.wait_for_function("window.fictloadView !== undefined", timeout=60000)
-            page.evaluate("window.fictloadView.play()")
-            # Software rendering on a busy machine can take a while per frame: wait for the
-            # animation clock to pass 0.1 s (or 20 s of wall time), then read it.
-            with contextlib.suppress(PlaywrightTimeout):
-                page.wait_for_function("window.fictloadView.time() > 0.1", timeout=20000)
-            played = float(page.evaluate("window.fictloadView.time()"))
+            pixels = np.array(page.evaluate("(p) => window.fictloadView.project(p)",
+                                            np.asarray(points, dtype=float).tolist()
+                                            if points is not None else []),
+                              dtype=float).reshape(-1, 2)
             for shot in shots:
-                for group in GROUPS:
-                    page.evaluate(f"window.fictloadView.setVisible('{group}', "
-                                  f"{'false' if group in shot.hidden else 'true'})")
-                page.evaluate(f"window.fictloadView.seek({float(shot.time)})")
+                for name in (*GROUPS, *(h for h in shot.hidden if h not in GROUPS)):
+                    page.evaluate("([n, v]) => window.fictloadView.setVisible(n, v)",
+                                  [name, name not in shot.hidden])
+                if shot.time is not None:
+                    page.evaluate(f"window.fictloadView.seek({float(shot.time)})")
+                # Software rendering: give the renderer a few frames to draw.
                 page.wait_for_timeout(250)
                 files[shot.name] = outdir / f"{shot.name}.png"
                 page.screenshot(path=str(files[shot.name]))
+            if play:
+                page.evaluate("window.fictloadView.seek(0); window.fictloadView.play()")
+                # A busy machine may render slowly: wait for the animation clock to pass
+                # 0.1 s (or 20 s of wall time), then read it.
+                with contextlib.suppress(PlaywrightTimeout):
+                    page.wait_for_function("window.fictloadView.time() > 0.1", timeout=20000)
+                played = float(page.evaluate("window.fictloadView.time()"))
         finally:
             browser.close()
-    return BrowserRun(errors=errors, screenshots=files, played=played)
+    return BrowserRun(errors=errors, screenshots=files, played=played, pixels=pixels)

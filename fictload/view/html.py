@@ -7,9 +7,10 @@ commands, and the page replays them into meshcat's own viewer (``main.min.js``, 
 the ``meshcat`` package and inlined), the way meshcat's ``static_html`` export does -- so
 the file opens offline. A small panel on top adds play/pause, a time slider and the
 current constraint-load values; it drives meshcat's animator (``seek``, ``play``,
-``pause``) and exposes ``window.fictloadView`` (``seek(t)``, ``play()``, ``time()``,
-``setVisible(group, flag)`` for the groups ``robot``, ``arrows``, ``path_tube``,
-``tip_trace``) for scripted checks.
+``pause``) and exposes ``window.fictloadView`` (``seek(t)``, ``play()``, ``pause()``,
+``time()``, ``setVisible(name, flag)`` for the groups ``robot``, ``arrows``, ``path_tube``,
+``tip_trace`` or one arrow ``arrows/<name>``, ``project(points)``: pixel coordinates of
+scene points) for scripted checks.
 
 Arrows: length proportional to magnitude, one scale per colour (external force and moment,
 constraint force and moment; the largest arrow of each is :data:`ARROW_LENGTH` of the scene
@@ -22,12 +23,14 @@ import base64
 import html
 import json
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from ..files import write_text_atomic
+from .collada import split_materials
 from .scene import Scene
 
 ARROW_LENGTH = 0.35
@@ -40,7 +43,10 @@ COLOURS = {("external", "force"): 0xD62728, ("external", "moment"): 0x9467BD,
 
 
 class _RecordingWindow:
-    """Stands in for meshcat's server connection: keeps every command, in order."""
+    """Stands in for meshcat's server connection: keeps every command, in order.
+
+    Collada meshes pass through :func:`~fictload.view.collada.split_materials` on the way
+    (one material per geometry, else meshcat's viewer drops multi-material parts)."""
 
     def __init__(self) -> None:
         self.commands: list[bytes] = []
@@ -48,6 +54,8 @@ class _RecordingWindow:
     def send(self, command) -> None:
         import umsgpack
 
+        if hasattr(command, "dae_raw"):  # Pinocchio's DaeMeshGeometry
+            command.dae_raw = split_materials(command.dae_raw)
         self.commands.append(umsgpack.packb(command.lower()))
 
 
@@ -78,17 +86,71 @@ def _pose(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return out
 
 
-def _size(scene: Scene, points: np.ndarray) -> float:
-    return float(max(np.ptp(points, axis=0).max(), 1e-3))
-
-
 def _robot_points(scene: Scene, model: pin.Model) -> np.ndarray:
+    """Joint origins [m] at every scene time, shape (N * njoints, 3)."""
     data = model.createData()
     out = []
-    for qk in scene.q[:: max(1, len(scene.q) // 10)]:
+    for qk in scene.q:
         pin.forwardKinematics(model, data, qk)
         out += [data.oMi[j].translation.copy() for j in range(model.njoints)]
     return np.array(out)
+
+
+@dataclass(frozen=True)
+class ArrowPart:
+    """Where one part of an arrow goes at one time: a rigid pose and a scale.
+
+    The parts are fixed geometries (a unit-height shaft, a head :data:`HEAD` thicknesses
+    long) that meshcat's animation poses (position and quaternion tracks) and stretches
+    (a ``scale`` track): the animation keeps no scale inside a transform.
+
+    Attributes:
+        pose: Rigid pose (4, 4) in the scene's frame.
+        scale: Scale (3,) along the part's own axes (y: along the arrow).
+    """
+
+    pose: np.ndarray
+    scale: tuple[float, float, float]
+
+
+HEAD = 3.0
+"""Arrowhead length, in shaft thicknesses (a shorter arrow gets a proportionally smaller
+head: at most half its length)."""
+
+HIDDEN = 1e-6
+"""Scale of the parts of a zero-length arrow (three.js cannot invert a zero scale)."""
+
+
+def arrow_parts(kind: str, origin: np.ndarray, vector: np.ndarray,
+                thick: float) -> dict[str, ArrowPart]:
+    """Shaft and head(s) of an arrow from ``origin`` [m] along ``vector`` (already scaled to
+    a length [m]); moments get a second head (double-headed arrow)."""
+    length = float(np.linalg.norm(vector))
+    if length <= 0:
+        tiny = ArrowPart(_pose(origin, np.zeros(3)), (HIDDEN,) * 3)
+        return {name: tiny for name in ("shaft", "head", "head2")[:3 if kind == "moment"
+                                                                    else 2]}
+    unit = vector / length
+    head = min(HEAD * thick, 0.5 * length)
+    shaft = length - head
+    shrink = head / (HEAD * thick)
+    parts = {"shaft": ArrowPart(_pose(origin + unit * shaft / 2, unit), (1.0, shaft, 1.0)),
+             "head": ArrowPart(_pose(origin + unit * (length - head / 2), unit),
+                               (shrink,) * 3)}
+    if kind == "moment":
+        parts["head2"] = ArrowPart(_pose(origin + unit * (length - 1.5 * head), unit),
+                                   (shrink,) * 3)
+    return parts
+
+
+def _place(node, part: ArrowPart, animated: bool) -> None:
+    """Pose and stretch a part: an animation frame gets a scale track beside its pose; the
+    static scene takes the scale inside the transform (meshcat decomposes it)."""
+    if animated:
+        node.set_transform(part.pose)
+        node.set_property("scale", "vector3", list(part.scale))
+    else:
+        node.set_transform(part.pose @ np.diag([*part.scale, 1.0]))
 
 
 def render(scene: Scene) -> str:
@@ -117,10 +179,10 @@ def render(scene: Scene) -> str:
     viz = MeshcatVisualizer(model, pin.GeometryModel(), visual)
     viz.initViewer(viewer=world)
     viz.loadViewerModel(rootNodeName="robot")
-    viz.display(scene.q[0])
+    viz.display(scene.q[0])  # the first pose, with each mesh's scale (kept by the animation)
 
     points = _robot_points(scene, model)
-    size = _size(scene, points)
+    size = float(max(np.ptp(points, axis=0).max(), 1e-3))
     thick = 0.012 * size
     if scene.path is not None:
         width = max(scene.tolerance or 0.0, 0.5 * thick)
@@ -137,46 +199,109 @@ def render(scene: Scene) -> str:
             g.PointsGeometry(scene.tip.T.astype(np.float32)),
             g.LineBasicMaterial(color=0xFF7F0E, linewidth=2)))
 
+    scale = arrow_scales(scene, size)
+    for arrow in scene.arrows:
+        # Drawn over the robot (no depth test, rendered last): a constraint load acts
+        # inside a joint, where the meshes would hide it.
+        material = g.MeshLambertMaterial(color=COLOURS[(arrow.group, arrow.kind)],
+                                         depthTest=False)
+        node = world["arrows"][arrow.name]
+        node["shaft"].set_object(g.Cylinder(1.0, 0.35 * thick), material)
+        for head in ("head", "head2") if arrow.kind == "moment" else ("head",):
+            node[head].set_object(g.Cylinder(HEAD * thick, radiusTop=0.0,
+                                             radiusBottom=1.0 * thick), material)
+        # The first frame as the static scene: drawn as soon as the page loads.
+        parts = arrow_parts(arrow.kind, arrow.origins[0],
+                            arrow.vectors[0] * scale[(arrow.group, arrow.kind)], thick)
+        for name, part in parts.items():
+            _place(node[name], part, animated=False)
+            node[name].set_property("renderOrder", 1)
+
+    animation = Animation(default_framerate=(len(scene.times) - 1) / max(
+        scene.times[-1] - scene.times[0], 1e-9))
+    data, placements = model.createData(), pin.GeometryData(visual)
+    names = [(viz.getViewerNodeName(obj, pin.GeometryType.VISUAL), visual.getGeometryId(
+        obj.name)) for obj in visual.geometryObjects]
+    for k, qk in enumerate(scene.q):
+        with animation.at_frame(world, k) as frame:
+            # Rigid placements only: a mesh's scale stays the one viz.display set (the
+            # animation's quaternion of a scaled matrix would be wrong).
+            pin.forwardKinematics(model, data, qk)
+            pin.updateGeometryPlacements(model, data, visual, placements)
+            for name, gid in names:
+                frame[name].set_transform(placements.oMg[gid].homogeneous)
+            for arrow in scene.arrows:
+                parts = arrow_parts(arrow.kind, arrow.origins[k], arrow.vectors[k]
+                                    * scale[(arrow.group, arrow.kind)], thick)
+                for name, part in parts.items():
+                    _place(frame["arrows"][arrow.name][name], part, animated=True)
+    world.set_animation(animation, play=False, repetitions=1)
+
+    upright = points @ up[:3, :3].T
+    shown = [upright]
+    for extra in (scene.tip, scene.path):
+        if extra is not None:
+            shown.append(extra @ up[:3, :3].T)
+    for arrow in scene.arrows:
+        ends = arrow.origins + arrow.vectors * scale[(arrow.group, arrow.kind)]
+        shown += [arrow.origins @ up[:3, :3].T, ends @ up[:3, :3].T]
+    tool = (scene.tip if scene.tip is not None else points[-1:]).mean(axis=0) @ up[:3, :3].T
+    camera = frame_camera(np.vstack(shown), upright, upright[0], tool, size)
+    return _page(scene, window.commands, camera, scale)
+
+
+def arrow_scales(scene: Scene, size: float) -> dict[tuple[str, str], float]:
+    """Length per unit of load [m/N or m/(N m)] per arrow colour: the largest arrow of a
+    colour over the whole motion is :data:`ARROW_LENGTH` times ``size`` [m] long."""
     scale = {}
     for key in COLOURS:
         mags = [np.linalg.norm(a.vectors, axis=1).max() for a in scene.arrows
                 if (a.group, a.kind) == key]
         scale[key] = ARROW_LENGTH * size / max(mags) if mags and max(mags) > 0 else 0.0
-    for arrow in scene.arrows:
-        material = g.MeshLambertMaterial(color=COLOURS[(arrow.group, arrow.kind)])
-        node = world["arrows"][arrow.name]
-        node["shaft"].set_object(g.Cylinder(1.0, 0.35 * thick), material)
-        heads = ("head", "head2") if arrow.kind == "moment" else ("head",)
-        for head in heads:
-            node[head].set_object(g.Cylinder(3.0 * thick, radiusTop=0.0,
-                                             radiusBottom=1.0 * thick), material)
+    return scale
 
-    animation = Animation(default_framerate=(len(scene.times) - 1) / max(
-        scene.times[-1] - scene.times[0], 1e-9))
-    for k, qk in enumerate(scene.q):
-        with animation.at_frame(world, k) as frame:
-            viz.viewer = frame
-            viz.display(qk)
-            for arrow in scene.arrows:
-                _arrow_frame(frame["arrows"][arrow.name], arrow.kind, arrow.origins[k],
-                             arrow.vectors[k] * scale[(arrow.group, arrow.kind)], thick)
-    viz.viewer = world
-    world.set_animation(animation, play=False, repetitions=1)
 
-    upright = points @ up[:3, :3].T
-    centre = (upright.min(axis=0) + upright.max(axis=0)) / 2
-    tool = (scene.tip if scene.tip is not None else points[-1:]).mean(axis=0) @ up[:3, :3].T
-    direction = _view_direction(upright, upright[0], tool)
-    return _page(scene, window.commands, centre, direction, size, scale)
+FOV = 75.0
+"""meshcat's camera: vertical field of view [deg]."""
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Where the page's camera looks from (meshcat's z up).
+
+    Attributes:
+        target: Point looked at [m], shape (3,).
+        direction: Unit vector from the target to the camera, shape (3,).
+        distance: Camera distance from the target [m].
+    """
+
+    target: np.ndarray
+    direction: np.ndarray
+    distance: float
+
+
+def frame_camera(shown: np.ndarray, robot: np.ndarray, base: np.ndarray, tool: np.ndarray,
+                 size: float) -> Camera:
+    """A camera that frames every point of ``shown`` (robot, path, trace, arrow ends).
+
+    The target is the centre of their bounding box; the distance puts the sphere around
+    them (plus a tenth of the robot's ``size`` [m] for its meshes) inside the vertical field
+    of view :data:`FOV`. The direction is :func:`_view_direction`'s.
+    """
+    low, high = shown.min(axis=0), shown.max(axis=0)
+    centre = (low + high) / 2
+    radius = float(np.linalg.norm(shown - centre, axis=1).max()) + 0.1 * size
+    distance = radius / np.sin(np.radians(FOV) / 2)
+    return Camera(centre, _view_direction(robot, base, tool), distance)
 
 
 def _view_direction(points: np.ndarray, base: np.ndarray, tool: np.ndarray) -> np.ndarray:
     """Camera direction (3,) from the scene centre, meshcat's z up.
 
-    A planar motion is seen face on (across its plane, from the -y side, raised a little).
+    A planar motion is seen face on (across its plane, from the -y side, raised 20 deg).
     Otherwise the camera looks across the motion's main horizontal direction from the side
     the tool is on, seen from the base (a human's right arm is not hidden behind the
-    trunk), turned 30 deg and raised to show depth.
+    trunk), turned 30 deg and raised 30 deg to show depth.
     """
     spread = points - points.mean(axis=0)
     values, axes = np.linalg.svd(spread, full_matrices=False)[1:]
@@ -186,8 +311,7 @@ def _view_direction(points: np.ndarray, base: np.ndarray, tool: np.ndarray) -> n
         normal /= np.linalg.norm(normal)
         if normal[1] > 0:  # from the -y side, like a plot with x to the right
             normal = -normal
-        direction = normal + np.array([0.0, 0.0, 0.35])
-        return direction / np.linalg.norm(direction)
+        return _raised(normal, 20.0)
     flat = spread[:, :2]
     minor = np.linalg.svd(flat, full_matrices=False)[2][-1]
     if minor @ (tool[:2] - base[:2]) < 0:
@@ -195,32 +319,17 @@ def _view_direction(points: np.ndarray, base: np.ndarray, tool: np.ndarray) -> n
     turn = np.radians(30.0)
     side = np.array([np.cos(turn) * minor[0] - np.sin(turn) * minor[1],
                      np.sin(turn) * minor[0] + np.cos(turn) * minor[1], 0.0])
-    direction = side + np.array([0.0, 0.0, 0.5])
-    return direction / np.linalg.norm(direction)
+    return _raised(side, 30.0)
 
 
-def _arrow_frame(node, kind: str, origin: np.ndarray, vector: np.ndarray,
-                 thick: float) -> None:
-    length = float(np.linalg.norm(vector))
-    head = min(3.0 * thick, 0.5 * length)
-    shaft = max(length - head, 1e-6)
-    direction = vector if length > 0 else np.array([0.0, 0.0, 1.0])
-    pose = _pose(origin + direction / max(length, 1e-12) * shaft / 2, direction)
-    pose[:3, :3] = pose[:3, :3] @ np.diag([1.0, shaft, 1.0])
-    node["shaft"].set_transform(pose)
-    tip = origin + direction / max(length, 1e-12) * (length - head / 2)
-    scale = np.diag([1.0, head / (3.0 * thick), 1.0]) if length > 0 else np.diag([1e-6] * 3)
-    pose = _pose(tip, direction)
-    pose[:3, :3] = pose[:3, :3] @ scale
-    node["head"].set_transform(pose)
-    if kind == "moment":
-        pose = _pose(tip - direction / max(length, 1e-12) * head, direction)
-        pose[:3, :3] = pose[:3, :3] @ scale
-        node["head2"].set_transform(pose)
+def _raised(horizontal: np.ndarray, elevation: float) -> np.ndarray:
+    """Unit vector ``elevation`` [deg] above the horizontal unit vector ``horizontal``."""
+    e = np.radians(elevation)
+    return np.cos(e) * horizontal + np.array([0.0, 0.0, np.sin(e)])
 
 
-def _page(scene: Scene, commands: list[bytes], centre: np.ndarray, view: np.ndarray,
-          size: float, scale: dict[tuple[str, str], float]) -> str:
+def _page(scene: Scene, commands: list[bytes], camera: Camera,
+          scale: dict[tuple[str, str], float]) -> str:
     import meshcat
 
     js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
@@ -241,7 +350,8 @@ def _page(scene: Scene, commands: list[bytes], centre: np.ndarray, view: np.ndar
     if scene.tip is not None:
         legend.append('<span style="color:#ff7f0e">&#9632;</span> end effector')
     config = {"times": np.round(scene.times, 6).tolist(), "readouts": readouts,
-              "target": centre.tolist(), "view": view.tolist(), "distance": 1.4 * size}
+              "target": camera.target.tolist(), "view": camera.direction.tolist(),
+              "distance": camera.distance}
     return _TEMPLATE.format(title=html.escape(scene.title), js=js, blobs=blobs,
                             config=json.dumps(config), legend="<br>".join(legend))
 
@@ -287,6 +397,11 @@ for (const b of blobs) {{
   const t0 = cfg.times[0], t1 = cfg.times[cfg.times.length - 1];
   const slider = document.getElementById("fl-slider");
   const button = document.getElementById("fl-play");
+  // meshcat applies an animation only to actions that were started once (play): start
+  // them paused at the first frame, so that the page opens on it and seek works at once.
+  for (const action of anim.actions) action.play();
+  anim.seek(0);
+  anim.display_progress(0);
   const c = cfg.target, d = cfg.distance;
   // meshcat's camera sits in a y-up frame: world (x, y, z) is (x, z, -y) there.
   viewer.controls.target.set(c[0], c[2], -c[1]);
@@ -334,11 +449,27 @@ for (const b of blobs) {{
   }}
   show(t0);
   tick();
+  function node(name) {{
+    return viewer.scene_tree.find(["meshcat", "fictload", ...name.split("/")]).object;
+  }}
   function setVisible(name, visible) {{
-    viewer.scene_tree.find(["meshcat", "fictload", name]).object.visible = visible;
+    node(name).visible = visible;
     viewer.set_dirty();
   }}
-  window.fictloadView = {{ seek: seek, play: () => button.click(), setVisible: setVisible,
+  // Pixel coordinates (from the canvas' top left) of points given in the scene's frame.
+  function project(points) {{
+    const world = node("robot").parent, canvas = viewer.renderer.domElement;
+    world.updateMatrixWorld(true);
+    viewer.camera.updateMatrixWorld(true);
+    const Vector3 = world.position.constructor;
+    return points.map((p) => {{
+      const v = new Vector3(p[0], p[1], p[2]).applyMatrix4(world.matrixWorld)
+        .project(viewer.camera);
+      return [(v.x + 1) / 2 * canvas.clientWidth, (1 - v.y) / 2 * canvas.clientHeight];
+    }});
+  }}
+  window.fictloadView = {{ seek: seek, play: () => button.click(), pause: () => anim.pause(),
+                           setVisible: setVisible, project: project,
                            time: () => t0 + anim.time, duration: t1 - t0 }};
 }})();
 </script>

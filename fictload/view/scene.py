@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..exceptions import UsageError
+from ..mechanics.constraints import COMPONENT_INDEX
 from ..mechanics.loads import ExternalLoad
 
 FRAMES = 101
@@ -100,24 +101,63 @@ def external_tracks(model: pin.Model, loads: tuple[ExternalLoad, ...],
     return out
 
 
-def constraint_tracks(joint: str, origins: np.ndarray,
-                      wrench_world: np.ndarray) -> list[ArrowTrack]:
-    """Force and moment arrows of one joint's constraint wrench (world axes, about J)."""
-    out = [ArrowTrack(f"{joint}_force", "force", "constraint", origins, wrench_world[:, :3])]
-    if np.any(np.abs(wrench_world[:, 3:]) > 1e-9 * max(1.0, np.abs(wrench_world).max())):
+def measured_wrench(components: tuple[str, ...] | list[str], values: np.ndarray,
+                    rotations: np.ndarray) -> np.ndarray:
+    """World-axis wrench of the measured components only (the others are not known).
+
+    Args:
+        components: Measured component names (``fx`` ... ``mz``), shape (k,).
+        values: Their values in the reporting frame J [N or N m], shape (N, k).
+        rotations: J's orientation in the world, shape (N, 3, 3).
+
+    Returns:
+        ``[fx, fy, fz, mx, my, mz]`` in world axes (moment about J's origin), shape (N, 6):
+        the measured components rotated to the world, every other component zero.
+    """
+    local = np.zeros((len(values), 6))
+    for k, name in enumerate(components):
+        local[:, COMPONENT_INDEX[name]] = values[:, k]
+    return np.concatenate([np.einsum("nij,nj->ni", rotations, local[:, :3]),
+                           np.einsum("nij,nj->ni", rotations, local[:, 3:])], axis=1)
+
+
+def constraint_tracks(joint: str, components: tuple[str, ...] | list[str],
+                      origins: np.ndarray, wrench_world: np.ndarray) -> list[ArrowTrack]:
+    """Force and moment arrows of one joint's measured constraint components.
+
+    Args:
+        joint: Joint name.
+        components: Measured components; a force arrow needs one of ``fx fy fz``, a moment
+            arrow one of ``mx my mz`` (a joint's motor torque is not a constraint moment).
+        origins: J's origin in the world [m], shape (N, 3).
+        wrench_world: Measured wrench in world axes (:func:`measured_wrench`), shape (N, 6).
+    """
+    out = []
+    if any(c.startswith("f") for c in components):
+        out.append(ArrowTrack(f"{joint}_force", "force", "constraint", origins,
+                              wrench_world[:, :3]))
+    if any(c.startswith("m") for c in components):
         out.append(ArrowTrack(f"{joint}_moment", "moment", "constraint", origins,
                               wrench_world[:, 3:]))
     return out
 
 
-def readout(components: tuple[str, ...] | list[str], values: np.ndarray,
-            wrench: np.ndarray) -> tuple[list[str], np.ndarray]:
-    """Readout rows of one joint: measured components, then |F| and |M| of the wrench."""
+def readout(components: tuple[str, ...] | list[str],
+            values: np.ndarray) -> tuple[list[str], np.ndarray]:
+    """Readout rows of one joint: the measured components, then the magnitude of the
+    measured force and of the measured moment (``|F|`` with all three force components,
+    else e.g. ``|(fx, fy)|``)."""
     labels = [f"{c} [{'N' if c.startswith('f') else 'N m'}]" for c in components]
-    labels += ["|F| [N]", "|M| [N m]"]
-    mags = np.column_stack([np.linalg.norm(wrench[:, :3], axis=1),
-                            np.linalg.norm(wrench[:, 3:], axis=1)])
-    return labels, np.hstack([values, mags])
+    columns = [values]
+    for kind, unit in (("f", "N"), ("m", "N m")):
+        part = [k for k, c in enumerate(components) if c.startswith(kind)]
+        if not part:
+            continue
+        names = [components[k] for k in part]
+        label = (kind.upper() if len(part) == 3 else f"({', '.join(names)})")
+        labels.append(f"|{label}| [{unit}]")
+        columns.append(np.linalg.norm(values[:, part], axis=1)[:, None])
+    return labels, np.hstack(columns)
 
 
 def scene_from_result(result: Any, frames: int = FRAMES, title: str | None = None) -> Scene:
@@ -132,8 +172,9 @@ def scene_from_result(result: Any, frames: int = FRAMES, title: str | None = Non
     arrows = external_tracks(robot.model, loads, q)
     readouts = {}
     for joint, jl in (result.constraint_loads(times) if robot.fictitious else {}).items():
-        arrows += constraint_tracks(joint, jl.frames[:, :3, 3], jl.wrench_world)
-        readouts[joint] = readout(jl.components, jl.values, jl.wrench)
+        world = measured_wrench(jl.components, jl.values, jl.frames[:, :3, :3])
+        arrows += constraint_tracks(joint, jl.components, jl.frames[:, :3, 3], world)
+        readouts[joint] = readout(jl.components, jl.values)
     tip = path = tolerance = None
     tool = ((task.end_effector, task.point) if task is not None and task.end_effector
             else getattr(result, "end_effector", None))
@@ -168,6 +209,12 @@ def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
         return rows[0], np.array(rows[1:], dtype=float)
     except (OSError, IndexError, ValueError) as exc:
         raise UsageError(f"{path}: cannot read the table ({exc})") from None
+
+
+def _rotations(quaternions: np.ndarray) -> np.ndarray:
+    """Rotation matrices (N, 3, 3) of unit quaternions ``(x, y, z, w)``, shape (N, 4)."""
+    return np.array([pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+                     for x, y, z, w in quaternions])
 
 
 def scene_from_outdir(outdir: str | Path, title: str | None = None) -> Scene:
@@ -205,14 +252,20 @@ def scene_from_outdir(outdir: str | Path, title: str | None = None) -> Scene:
         joints = dict.fromkeys(h.split(":")[0] for h in lheader[1:])
         for joint in joints:
             def cols(keys: list[str], joint: str = joint) -> np.ndarray:
+                missing = [k for k in keys if f"{joint}:{k}" not in lheader]
+                if missing:
+                    raise UsageError(f"{loads_path}: no column {joint}:{missing[0]} (an "
+                                     "older fictload wrote it); rerun fictload plan or "
+                                     "fictload loads")
                 return ltable[:, [lheader.index(f"{joint}:{k}") for k in keys]]
 
-            world = cols([f"world_{c}" for c in ("fx", "fy", "fz", "mx", "my", "mz")])
-            origins = cols(["origin_x", "origin_y", "origin_z"])
             measured = [h.split(":", 1)[1] for h in lheader[1:] if h.startswith(f"{joint}:")
-                        and h.split(":", 1)[1] in ("fx", "fy", "fz", "mx", "my", "mz")]
-            arrows += constraint_tracks(joint, origins, world)
-            readouts[joint] = readout(measured, cols(measured), world)
+                        and h.split(":", 1)[1] in COMPONENT_INDEX]
+            origins = cols(["origin_x", "origin_y", "origin_z"])
+            rotations = _rotations(cols(["quat_x", "quat_y", "quat_z", "quat_w"]))
+            world = measured_wrench(measured, cols(measured), rotations)
+            arrows += constraint_tracks(joint, measured, origins, world)
+            readouts[joint] = readout(measured, cols(measured))
     tip = path = None
     if "ee:x" in column:
         tip = table[:, [column[f"ee:{c}"] for c in "xyz"]]
