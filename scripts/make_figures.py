@@ -7,7 +7,12 @@ README's human tables (fictload.paper.reproduce_human with the task files' solve
 iteration cap, as ``./scripts/demo --human`` runs them; several minutes); ``--skip-human``
 leaves them as they are, ``--human-iterations N`` overrides the cap.
 
+``--views-only`` re-makes only the 3-D view screenshots (the 3R's 1 N pull, the human's
+energy-cost lever pull as the task file plans it, and example-robot-data's UR5 through a
+smooth motion with its elbow loads: ``view_ur5_elbow.png``).
+
 Usage: .venv/bin/python scripts/make_figures.py [--skip-human] [--human-iterations N]
+       [--views-only]
 """
 
 import shutil
@@ -19,12 +24,13 @@ import numpy as np
 
 import fictload
 from fictload.mechanics.constraints import ConstraintLoadSolver
-from fictload.mechanics.verify import embed
+from fictload.mechanics.loads import ExternalLoad
+from fictload.mechanics.verify import embed, sine_motion
 from fictload.paper import reproduce_human
 from fictload.planning import plots
 from fictload.planning.bspline import BSplineBasis
-from fictload.planning.outputs import write_outputs
-from fictload.planning.recorded import motion_loads, read_loads, read_motion
+from fictload.planning.outputs import write_loads_outputs, write_outputs
+from fictload.planning.recorded import RecordedMotion, motion_loads, read_loads, read_motion
 from fictload.robot.fictitious import parse_request
 from fictload.robot.loading import load_models
 from fictload.view import write_view
@@ -88,6 +94,22 @@ def human_figures(iterations: int | None) -> None:
                 copy_figures(case.outdir, prefix, ("torques", "joint_profiles"), 1.0)
 
 
+def ur5_view() -> None:
+    """example-robot-data's UR5 (Collada meshes) through a smooth motion inside its limits,
+    100 N down on the wrist, its elbow's constraint loads: the view at 1 s."""
+    say("== UR5 (example-robot-data), a smooth motion, elbow loads")
+    extended, original = load_models("example-robot-data:ur_description/urdf/ur5_robot.urdf",
+                                     ["elbow_joint"])
+    t = np.linspace(0.0, 2.0, 41)
+    rec = RecordedMotion(t, *sine_motion(original.lower, original.upper, 2.0, seed=1)(t),
+                         joints=tuple(original.names), source="sine motion, seed 1")
+    load = ExternalLoad("wrist_3_link", force=(0.0, 0.0, -100.0), expressed_in="world")
+    result = motion_loads(extended, original, rec, (load,))
+    with tempfile.TemporaryDirectory() as tmp:
+        write_loads_outputs(result, Path(tmp), plots=False)
+        copy_figures(Path(tmp), "ur5_elbow", (), 1.0)
+
+
 def recorded_figure() -> None:
     """Planned loads of the 3R 1 N pull vs. those recovered from the bundled recording."""
     import json
@@ -108,8 +130,14 @@ def recorded_figure() -> None:
 
 if __name__ == "__main__":
     FIGURES.mkdir(exist_ok=True)
-    recorded_figure()
     args = sys.argv[1:]
+    if "--views-only" in args:
+        figures_of("planar3r_pull_1N_fict", "pull_1N", (), 1.0)
+        figures_of("human_lever_pull_energy", "human_energy", (), 1.0)
+        ur5_view()
+        raise SystemExit(0)
+    recorded_figure()
+    ur5_view()
     for case in CASES:
         figures_of(*case)
     if "--skip-human" not in args:

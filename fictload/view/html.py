@@ -86,7 +86,7 @@ def _pose(origin: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return out
 
 
-def _robot_points(scene: Scene, model: pin.Model) -> np.ndarray:
+def robot_points(scene: Scene, model: pin.Model) -> np.ndarray:
     """Joint origins [m] at every scene time, shape (N * njoints, 3)."""
     data = model.createData()
     out = []
@@ -143,12 +143,20 @@ def arrow_parts(kind: str, origin: np.ndarray, vector: np.ndarray,
     return parts
 
 
+def _key(frame, rotation: np.ndarray, translation: np.ndarray) -> None:
+    """Position and quaternion key of a rigid pose in an animation frame (what meshcat's
+    ``set_transform`` keys, with Pinocchio's quaternion: no eigen-solve per key)."""
+    frame.set_property("position", "vector3", [float(x) for x in translation])
+    frame.set_property("quaternion", "quaternion",
+                       [float(x) for x in pin.Quaternion(rotation).coeffs()])  # x y z w
+
+
 def _place(node, part: ArrowPart, animated: bool) -> None:
     """Pose and stretch a part: an animation frame gets a scale track beside its pose; the
     static scene takes the scale inside the transform (meshcat decomposes it)."""
     if animated:
-        node.set_transform(part.pose)
-        node.set_property("scale", "vector3", list(part.scale))
+        _key(node, part.pose[:3, :3], part.pose[:3, 3])
+        node.set_property("scale", "vector3", [float(x) for x in part.scale])
     else:
         node.set_transform(part.pose @ np.diag([*part.scale, 1.0]))
 
@@ -181,8 +189,8 @@ def render(scene: Scene) -> str:
     viz.loadViewerModel(rootNodeName="robot")
     viz.display(scene.q[0])  # the first pose, with each mesh's scale (kept by the animation)
 
-    points = _robot_points(scene, model)
-    size = float(max(np.ptp(points, axis=0).max(), 1e-3))
+    points = robot_points(scene, model)
+    size = scene_size(points)
     thick = 0.012 * size
     if scene.path is not None:
         width = max(scene.tolerance or 0.0, 0.5 * thick)
@@ -229,7 +237,7 @@ def render(scene: Scene) -> str:
             pin.forwardKinematics(model, data, qk)
             pin.updateGeometryPlacements(model, data, visual, placements)
             for name, gid in names:
-                frame[name].set_transform(placements.oMg[gid].homogeneous)
+                _key(frame[name], placements.oMg[gid].rotation, placements.oMg[gid].translation)
             for arrow in scene.arrows:
                 parts = arrow_parts(arrow.kind, arrow.origins[k], arrow.vectors[k]
                                     * scale[(arrow.group, arrow.kind)], thick)
@@ -248,6 +256,12 @@ def render(scene: Scene) -> str:
     tool = (scene.tip if scene.tip is not None else points[-1:]).mean(axis=0) @ up[:3, :3].T
     camera = frame_camera(np.vstack(shown), upright, upright[0], tool, size)
     return _page(scene, window.commands, camera, scale)
+
+
+def scene_size(points: np.ndarray) -> float:
+    """The scene's size [m]: the largest extent of the robot's joint origins over the motion
+    (:func:`robot_points`), at least a millimetre."""
+    return float(max(np.ptp(points, axis=0).max(), 1e-3))
 
 
 def arrow_scales(scene: Scene, size: float) -> dict[tuple[str, str], float]:
