@@ -202,6 +202,24 @@ def test_view_of_a_missing_folder_is_a_usage_error(tmp_path, capsys):
     assert "not a fictload result folder" in capsys.readouterr().err
 
 
+def test_view_of_a_folder_without_the_joint_orientation_is_a_usage_error(tmp_path, capsys):
+    """A folder whose loads table lacks J's orientation (written before the view drew only
+    the measured components) is refused with one line naming the column, not drawn wrong."""
+    folder = _recorded_3r(tmp_path / "rec")
+    capsys.readouterr()
+    table = folder / "constraint_loads_dense.csv"
+    with table.open(newline="") as handle:
+        rows = list(csv.reader(handle))
+    keep = [i for i, name in enumerate(rows[0]) if ":quat_" not in name]
+    assert len(keep) == len(rows[0]) - 4  # j3:quat_x, y, z, w
+    with table.open("w", newline="") as handle:
+        csv.writer(handle).writerows([[row[i] for i in keep] for row in rows])
+    assert main(["view", str(folder), "-o", str(tmp_path / "v.html")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no column j3:quat_x" in err[0] and "rerun" in err[0], err
+    assert not (tmp_path / "v.html").exists()
+
+
 def _load(path: Path) -> np.ndarray:
     from PIL import Image
 
@@ -368,6 +386,8 @@ def test_browser_arrow_length_follows_the_load(seen_3r):
         _arrow_check(mask, d["start"][k], d["end"][k])
         lengths.append(_along(mask, d["start"][k], d["end"][k])[1])
     projected = [np.linalg.norm(d["end"][k] - d["start"][k]) for k in (1, 2)]
+    print(f"|F| {d['mags'][1]:.2f} / {d['mags'][2]:.2f} N; drawn {lengths[0]:.1f} / "
+          f"{lengths[1]:.1f} px; projected {projected[0]:.1f} / {projected[1]:.1f} px")
     assert lengths[0] / lengths[1] == pytest.approx(projected[0] / projected[1], rel=0.08)
 
 
@@ -377,6 +397,7 @@ def test_browser_first_frame_is_drawn_on_load(seen_3r):
     frame's (from J's origin, scaled by its load), not a placeholder."""
     d, img = seen_3r, seen_3r["img"]
     robot = _mask(img["load_robot"], d["bare"])
+    print(f"on load: {robot.sum()} robot px")
     assert robot.sum() > 500, "no robot on the screen on load"
     assert _near(robot, d["tip"][0]), "the robot on load is not at the first pose"
     _arrow_check(_mask(img["load_arrow"], d["bare"]), d["start"][0], d["end"][0])
@@ -390,6 +411,7 @@ def test_browser_seek_without_play_moves_the_robot(seen_3r):
     at0 = _mask(img["robot_t0"], img["robot_t0_bare"])
     at1 = _mask(img["robot_t1"], img["robot_t1_bare"])
     moved = at0 ^ at1
+    print(f"seek: {at0.sum()} / {at1.sum()} robot px, {moved.sum()} px changed")
     assert moved.sum() > 0.2 * at0.sum(), "seek did not move the robot"
     assert _near(at1, d["tip"][1]) and _near(at0, d["tip"][0])
     assert not _near(at0, d["tip"][1], radius=2), "the test's two poses must differ"
@@ -450,6 +472,7 @@ def test_browser_ur5_is_drawn_whole(tmp_path, browser):
         assert sizes.max() >= 0.99 * mask.sum(), (
             f"t = {scene.times[k]:.2f} s: the robot is in {count} pieces, sizes "
             f"{sorted(sizes.tolist(), reverse=True)[:5]} px")
+        print(f"t = {scene.times[k]:.2f} s: {mask.sum()} robot px, {count} piece(s)")
         uncovered = [model.names[j + 1] for j, p in enumerate(pixels[i])
                      if not _near(mask, p, radius=3)]
         assert uncovered == [], f"t = {scene.times[k]:.2f} s: no mesh at {uncovered}"

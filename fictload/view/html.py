@@ -12,9 +12,18 @@ current constraint-load values; it drives meshcat's animator (``seek``, ``play``
 ``tip_trace`` or one arrow ``arrows/<name>``, ``project(points)``: pixel coordinates of
 scene points) for scripted checks.
 
-Arrows: length proportional to magnitude, one scale per colour (external force and moment,
-constraint force and moment; the largest arrow of each is :data:`ARROW_LENGTH` of the scene
-size, the legend gives the scale); moments are double-headed (right-hand rule).
+Arrows: from the point of action, length proportional to magnitude at every frame, one
+scale per colour (external force and moment, constraint force and moment; the largest arrow
+of each over the motion is :data:`ARROW_LENGTH` of the scene size, the legend gives the
+scale); moments are double-headed (right-hand rule). Each arrow is a fixed unit shaft and
+head that the animation poses and stretches with ``scale`` tracks (meshcat's animation
+keys position, quaternion and any property; a scale inside a transform is dropped). They
+are drawn over the robot (no depth test): a constraint load acts inside a joint.
+
+The page opens on the first frame (the static scene is frame 0, and the animation's actions
+are started paused there), so seeking -- the slider, ``fictloadView.seek(t)`` -- poses the
+robot and the arrows without pressing play. The camera frames every joint origin over the
+motion, the path, the trace and the arrows' ends.
 """
 
 from __future__ import annotations
