@@ -31,26 +31,33 @@ def _recorded_3r(folder: Path) -> Path:
     return folder
 
 
-def _human_motion(folder: Path) -> Path:
-    """The 21-DOF human through a smooth motion inside its limits, 500 N on the hand,
-    loads at the elbow (as the paper's lever pull measures them); derivatives given."""
+def _sine_loads(folder: Path, source: str, spec: str, load: str, samples: int,
+                seed: int) -> Path:
+    """``fictload loads`` on a smooth motion inside the model's limits (derivatives given),
+    ``load`` the YAML mapping of one external load; returns the output folder."""
     folder.mkdir(parents=True, exist_ok=True)
-    _, original = load_models(HUMAN)
-    t = np.linspace(0.0, 2.0, 81)
-    q, qd, qdd = sine_motion(original.lower, original.upper, 2.0, seed=4)(t)
-    motion = folder / "human_motion.csv"
+    _, original = load_models(source)
+    t = np.linspace(0.0, 2.0, samples)
+    q, qd, qdd = sine_motion(original.lower, original.upper, 2.0, seed=seed)(t)
+    motion = folder / "motion.csv"
     with motion.open("w", newline="") as handle:
         writer = csv.writer(handle)
         writer.writerow(["t", *(f"{k}:{n}" for k in ("q", "qd", "qdd")
                                 for n in original.names)])
         writer.writerows(np.column_stack([t, q, qd, qdd]).tolist())
     loads = folder / "loads.yaml"
-    loads.write_text("loads: [{link: tool, force: [0, 0, 500], frame: world}]\n")
+    loads.write_text(f"loads: [{load}]\n")
     out = folder / "out"
-    assert main(["loads", str(HUMAN), "--motion", str(motion), "-f",
-                 "elbow_flex:fx,fy,fz,mx", "--loads", str(loads), "-o", str(out),
-                 "--no-plots"]) == 0
+    assert main(["loads", source, "--motion", str(motion), "-f", spec, "--loads", str(loads),
+                 "-o", str(out), "--no-plots"]) == 0
     return out
+
+
+def _human_motion(folder: Path) -> Path:
+    """The 21-DOF human, 500 N on the hand, loads at the elbow (as the paper's lever pull
+    measures them)."""
+    return _sine_loads(folder, str(HUMAN), "elbow_flex:fx,fy,fz,mx",
+                       "{link: tool, force: [0, 0, 500], frame: world}", 81, seed=4)
 
 
 def test_scene_from_folder_equals_scene_from_result(tmp_path):
@@ -418,25 +425,10 @@ def test_browser_seek_without_play_moves_the_robot(seen_3r):
 
 
 def _ur5_motion(folder: Path) -> Path:
-    """example-robot-data's UR5 through a smooth recorded motion, 100 N down on the wrist,
-    loads at the elbow; derivatives given."""
-    folder.mkdir(parents=True, exist_ok=True)
-    source = "example-robot-data:ur_description/urdf/ur5_robot.urdf"
-    _, original = load_models(source)
-    t = np.linspace(0.0, 2.0, 41)
-    q, qd, qdd = sine_motion(original.lower, original.upper, 2.0, seed=1)(t)
-    motion = folder / "motion.csv"
-    with motion.open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["t", *(f"{k}:{n}" for k in ("q", "qd", "qdd")
-                                for n in original.names)])
-        writer.writerows(np.column_stack([t, q, qd, qdd]).tolist())
-    loads = folder / "loads.yaml"
-    loads.write_text("loads: [{link: wrist_3_link, force: [0, 0, -100], frame: world}]\n")
-    out = folder / "out"
-    assert main(["loads", source, "--motion", str(motion), "-f", "elbow_joint", "--loads",
-                 str(loads), "-o", str(out), "--no-plots"]) == 0
-    return out
+    """example-robot-data's UR5, 100 N down on the wrist, loads at the elbow."""
+    return _sine_loads(folder, "example-robot-data:ur_description/urdf/ur5_robot.urdf",
+                       "elbow_joint", "{link: wrist_3_link, force: [0, 0, -100], frame: world}",
+                       41, seed=1)
 
 
 @pytest.mark.slow

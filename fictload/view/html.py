@@ -288,6 +288,11 @@ FOV = 75.0
 """meshcat's camera: vertical field of view [deg]."""
 
 
+ASPECTS = (0.5, 0.75, 1.0, 4 / 3, 16 / 9, 2.5, 4.0)
+"""Window aspect ratios (width / height) for which :func:`frame_camera` keeps the points
+that bound the view; the page frames them for its actual window."""
+
+
 @dataclass(frozen=True)
 class Camera:
     """Where the page's camera looks from (meshcat's z up).
@@ -295,27 +300,54 @@ class Camera:
     Attributes:
         target: Point looked at [m], shape (3,).
         direction: Unit vector from the target to the camera, shape (3,).
-        distance: Camera distance from the target [m].
+        distance: Camera distance from the target [m] for a 1000 x 700 window.
+        bounds: The points that decide the distance, in the camera's axes about the target
+            (right, up, towards the scene) [m], shape (k, 3); the page computes the distance
+            for its own window from them.
     """
 
     target: np.ndarray
     direction: np.ndarray
     distance: float
+    bounds: np.ndarray
+
+
+def framing_distance(bounds: np.ndarray, aspect: float) -> float:
+    """Camera distance [m] that puts every point of ``bounds`` (camera axes, see
+    :class:`Camera`) inside the field of view of a window ``aspect`` wide, with a 5 % margin
+    (the page's JavaScript computes the same)."""
+    tan_v = np.tan(np.radians(FOV) / 2)
+    need = np.maximum(np.abs(bounds[:, 0]) / (tan_v * aspect),
+                      np.abs(bounds[:, 1]) / tan_v) - bounds[:, 2]
+    return 1.05 * float(need.max())
 
 
 def frame_camera(shown: np.ndarray, robot: np.ndarray, base: np.ndarray, tool: np.ndarray,
                  size: float) -> Camera:
     """A camera that frames every point of ``shown`` (robot, path, trace, arrow ends).
 
-    The target is the centre of their bounding box; the distance puts the sphere around
-    them (plus a tenth of the robot's ``size`` [m] for its meshes) inside the vertical field
-    of view :data:`FOV`. The direction is :func:`_view_direction`'s.
+    The direction is :func:`_view_direction`'s. The target centres the points' extent across
+    the view; the distance is the least that keeps every point (widened by 5 % of the
+    robot's ``size`` [m], for its meshes) inside meshcat's field of view :data:`FOV`.
     """
-    low, high = shown.min(axis=0), shown.max(axis=0)
-    centre = (low + high) / 2
-    radius = float(np.linalg.norm(shown - centre, axis=1).max()) + 0.1 * size
-    distance = radius / np.sin(np.radians(FOV) / 2)
-    return Camera(centre, _view_direction(robot, base, tool), distance)
+    direction = _view_direction(robot, base, tool)
+    forward = -direction
+    right = np.cross(forward, np.array([0.0, 0.0, 1.0]))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    centre = (shown.min(axis=0) + shown.max(axis=0)) / 2
+    local = (shown - centre) @ np.column_stack([right, up, forward])
+    shift = (local.min(axis=0) + local.max(axis=0)) / 2
+    shift[2] = 0.0
+    local -= shift
+    pad = 0.05 * size
+    local[:, :2] += np.sign(local[:, :2]) * pad
+    tan_v = np.tan(np.radians(FOV) / 2)
+    keep = {int(np.argmax(np.abs(local[:, 1]) / tan_v - local[:, 2]))}
+    keep |= {int(np.argmax(np.abs(local[:, 0]) / (tan_v * a) - local[:, 2])) for a in ASPECTS}
+    bounds = local[sorted(keep)]
+    target = centre + shift[0] * right + shift[1] * up
+    return Camera(target, direction, framing_distance(bounds, 1000 / 700), bounds)
 
 
 def _view_direction(points: np.ndarray, base: np.ndarray, tool: np.ndarray) -> np.ndarray:
@@ -374,7 +406,8 @@ def _page(scene: Scene, commands: list[bytes], camera: Camera,
         legend.append('<span style="color:#ff7f0e">&#9632;</span> end effector')
     config = {"times": np.round(scene.times, 6).tolist(), "readouts": readouts,
               "target": camera.target.tolist(), "view": camera.direction.tolist(),
-              "distance": camera.distance}
+              "distance": camera.distance, "bounds": np.round(camera.bounds, 6).tolist(),
+              "fov": FOV}
     return _TEMPLATE.format(title=html.escape(scene.title), js=js, blobs=blobs,
                             config=json.dumps(config), legend="<br>".join(legend))
 
@@ -425,7 +458,16 @@ for (const b of blobs) {{
   for (const action of anim.actions) action.play();
   anim.seek(0);
   anim.display_progress(0);
-  const c = cfg.target, d = cfg.distance;
+  // The least distance that frames the scene in this window (html.framing_distance).
+  const canvas = viewer.renderer.domElement;
+  const aspect = canvas.clientWidth / Math.max(canvas.clientHeight, 1) || 1000 / 700;
+  const tanV = Math.tan(cfg.fov * Math.PI / 360);
+  let d = 0;
+  for (const b of cfg.bounds) {{
+    d = Math.max(d, Math.max(Math.abs(b[0]) / (tanV * aspect), Math.abs(b[1]) / tanV) - b[2]);
+  }}
+  d = d > 0 ? 1.05 * d : cfg.distance;
+  const c = cfg.target;
   // meshcat's camera sits in a y-up frame: world (x, y, z) is (x, z, -y) there.
   viewer.controls.target.set(c[0], c[2], -c[1]);
   viewer.camera.position.set(c[0] + cfg.view[0] * d, c[2] + cfg.view[2] * d,
