@@ -288,6 +288,14 @@ FOV = 75.0
 """meshcat's camera: vertical field of view [deg]."""
 
 
+MARGIN = 1.25
+"""Camera distance over the least that frames the scene: room around it (the panel covers
+the window's lower left)."""
+
+MESH_PAD = 0.1
+"""How far meshes reach beyond the joint origins, as a fraction of the scene's size (the
+human's trunk is wide)."""
+
 ASPECTS = (0.5, 0.75, 1.0, 4 / 3, 16 / 9, 2.5, 4.0)
 """Window aspect ratios (width / height) for which :func:`frame_camera` keeps the points
 that bound the view; the page frames them for its actual window."""
@@ -314,12 +322,12 @@ class Camera:
 
 def framing_distance(bounds: np.ndarray, aspect: float) -> float:
     """Camera distance [m] that puts every point of ``bounds`` (camera axes, see
-    :class:`Camera`) inside the field of view of a window ``aspect`` wide, with a 5 % margin
-    (the page's JavaScript computes the same)."""
+    :class:`Camera`) inside the field of view of a window ``aspect`` wide, times
+    :data:`MARGIN` (the page's JavaScript computes the same)."""
     tan_v = np.tan(np.radians(FOV) / 2)
     need = np.maximum(np.abs(bounds[:, 0]) / (tan_v * aspect),
                       np.abs(bounds[:, 1]) / tan_v) - bounds[:, 2]
-    return 1.05 * float(need.max())
+    return MARGIN * float(need.max())
 
 
 def frame_camera(shown: np.ndarray, robot: np.ndarray, base: np.ndarray, tool: np.ndarray,
@@ -327,8 +335,9 @@ def frame_camera(shown: np.ndarray, robot: np.ndarray, base: np.ndarray, tool: n
     """A camera that frames every point of ``shown`` (robot, path, trace, arrow ends).
 
     The direction is :func:`_view_direction`'s. The target centres the points' extent across
-    the view; the distance is the least that keeps every point (widened by 5 % of the
-    robot's ``size`` [m], for its meshes) inside meshcat's field of view :data:`FOV`.
+    the view; the distance is :data:`MARGIN` times the least that keeps every point (widened
+    by :data:`MESH_PAD` of the robot's ``size`` [m], for its meshes) inside meshcat's field of
+    view :data:`FOV`.
     """
     direction = _view_direction(robot, base, tool)
     forward = -direction
@@ -340,7 +349,7 @@ def frame_camera(shown: np.ndarray, robot: np.ndarray, base: np.ndarray, tool: n
     shift = (local.min(axis=0) + local.max(axis=0)) / 2
     shift[2] = 0.0
     local -= shift
-    pad = 0.05 * size
+    pad = MESH_PAD * size
     local[:, :2] += np.sign(local[:, :2]) * pad
     tan_v = np.tan(np.radians(FOV) / 2)
     keep = {int(np.argmax(np.abs(local[:, 1]) / tan_v - local[:, 2]))}
@@ -407,7 +416,7 @@ def _page(scene: Scene, commands: list[bytes], camera: Camera,
     config = {"times": np.round(scene.times, 6).tolist(), "readouts": readouts,
               "target": camera.target.tolist(), "view": camera.direction.tolist(),
               "distance": camera.distance, "bounds": np.round(camera.bounds, 6).tolist(),
-              "fov": FOV}
+              "fov": FOV, "margin": MARGIN}
     return _TEMPLATE.format(title=html.escape(scene.title), js=js, blobs=blobs,
                             config=json.dumps(config), legend="<br>".join(legend))
 
@@ -466,7 +475,7 @@ for (const b of blobs) {{
   for (const b of cfg.bounds) {{
     d = Math.max(d, Math.max(Math.abs(b[0]) / (tanV * aspect), Math.abs(b[1]) / tanV) - b[2]);
   }}
-  d = d > 0 ? 1.05 * d : cfg.distance;
+  d = d > 0 ? cfg.margin * d : cfg.distance;
   const c = cfg.target;
   // meshcat's camera sits in a y-up frame: world (x, y, z) is (x, z, -y) there.
   viewer.controls.target.set(c[0], c[2], -c[1]);
