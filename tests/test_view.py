@@ -354,7 +354,9 @@ def seen_3r(tmp_path_factory):
     for name, t, hidden in (("arrow_big", scene.times[big], alone),
                             ("arrow_small", scene.times[small], alone),
                             ("robot_t1", t1, robot_only), ("robot_t0", t0, robot_only)):
-        shots += [Shot(name, t, hidden), Shot(f"{name}_bare", t, HIDE_ALL)]
+        # t1 through the panel's slider, as a user drags it; the others by seek(t).
+        shots += [Shot(name, t, hidden, slider=name == "robot_t1"),
+                  Shot(f"{name}_bare", t, HIDE_ALL)]
     frames = [0, big, small]
     points = np.vstack([arrow.origins[frames], arrow.origins[frames]
                         + scale * arrow.vectors[frames], scene.tip[[0, len(scene.times) * 3
@@ -412,7 +414,7 @@ def test_browser_first_frame_is_drawn_on_load(seen_3r):
 
 @pytest.mark.slow
 def test_browser_seek_without_play_moves_the_robot(seen_3r):
-    """Seeking (as the slider does), never playing: the robot leaves the first pose and
+    """Moving the slider to t = 1.5 s, never playing: the robot leaves the first pose and
     its end effector is where the kinematics puts it at that time."""
     d, img = seen_3r, seen_3r["img"]
     at0 = _mask(img["robot_t0"], img["robot_t0_bare"])

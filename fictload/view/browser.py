@@ -61,11 +61,14 @@ class Shot:
             page as it opened (only for shots before any other).
         hidden: Groups to hide (``robot``, ``arrows``, ``path_tube``, ``tip_trace``) or
             single arrows (``arrows/<name>``).
+        slider: Reach ``time`` as a user does, by moving the panel's slider (1000 steps
+            over the motion) instead of calling ``fictloadView.seek``.
     """
 
     name: str
     time: float | None
     hidden: tuple[str, ...] = ()
+    slider: bool = False
 
 
 @dataclass(frozen=True)
@@ -88,6 +91,13 @@ class BrowserRun:
 
 
 GROUPS = ("robot", "arrows", "path_tube", "tip_trace")
+
+_SLIDE = """(t) => {
+  const slider = document.getElementById("fl-slider"), view = window.fictloadView;
+  slider.value = Math.round(1000 * (t - view.start) / view.duration);
+  slider.dispatchEvent(new Event("input"));
+}"""
+"""Move the panel's slider to time ``t`` [s] as a user would (an ``input`` event)."""
 
 
 def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
@@ -137,7 +147,9 @@ def capture(html: str | Path, shots: list[Shot], outdir: str | Path,
                 for name in (*GROUPS, *(h for h in shot.hidden if h not in GROUPS)):
                     page.evaluate("([n, v]) => window.fictloadView.setVisible(n, v)",
                                   [name, name not in shot.hidden])
-                if shot.time is not None:
+                if shot.time is not None and shot.slider:
+                    page.evaluate(_SLIDE, float(shot.time))
+                elif shot.time is not None:
                     page.evaluate(f"window.fictloadView.seek({float(shot.time)})")
                 # Software rendering: give the renderer a few frames to draw.
                 page.wait_for_timeout(250)

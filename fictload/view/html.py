@@ -8,9 +8,9 @@ the ``meshcat`` package and inlined), the way meshcat's ``static_html`` export d
 the file opens offline. A small panel on top adds play/pause, a time slider and the
 current constraint-load values; it drives meshcat's animator (``seek``, ``play``,
 ``pause``) and exposes ``window.fictloadView`` (``seek(t)``, ``play()``, ``pause()``,
-``time()``, ``setVisible(name, flag)`` for the groups ``robot``, ``arrows``, ``path_tube``,
-``tip_trace`` or one arrow ``arrows/<name>``, ``project(points)``: pixel coordinates of
-scene points) for scripted checks.
+``time()``, ``start``, ``duration``, ``setVisible(name, flag)`` for the groups ``robot``,
+``arrows``, ``path_tube``, ``tip_trace`` or one arrow ``arrows/<name>``,
+``project(points)``: pixel coordinates of scene points) for scripted checks.
 
 Arrows: from the point of action, length proportional to magnitude at every frame, one
 scale per colour (external force and moment, constraint force and moment; the largest arrow
@@ -544,7 +544,7 @@ for (const b of blobs) {{
   }}
   window.fictloadView = {{ seek: seek, play: () => button.click(), pause: () => anim.pause(),
                            setVisible: setVisible, project: project,
-                           time: () => t0 + anim.time, duration: t1 - t0 }};
+                           time: () => t0 + anim.time, start: t0, duration: t1 - t0 }};
 }})();
 </script>
 </body>
