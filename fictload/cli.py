@@ -468,7 +468,37 @@ def build_parser() -> argparse.ArgumentParser:
     add_sweep_parser(sub)
     _add_view_parser(sub)
     _add_loads_parser(sub)
+    _add_export_osim_parser(sub)
     return parser
+
+
+def cmd_export_osim(args: argparse.Namespace) -> int:
+    from .osim.export import export_osim
+
+    done = export_osim(args.model, args.output, loads_file=args.loads,
+                       actuators=not args.no_actuators, gravity=args.gravity)
+    joints = done.export.joints
+    moving = sum(kind != "WeldJoint" for _, kind in joints)
+    print(f"wrote {done.model} ({len(done.export.bodies)} bodies, {moving} coordinates, "
+          f"{len(joints) - moving} welds)"
+          + (f", {done.loads[0]} and {done.loads[1]}" if done.loads else ""))
+    return 0
+
+
+def _add_export_osim_parser(sub) -> None:
+    ex = sub.add_parser("export-osim", help="write a model (and a task's loads) as OpenSim "
+                                            "files", description="See docs/opensim.md.")
+    ex.add_argument("model", help="DH table, extended table, URDF, a bundled name, "
+                                  "example-robot-data:<path>, or a task (its model and loads)")
+    ex.add_argument("-o", "--output", required=True, metavar="MODEL.osim",
+                    help="the .osim to write; loads go to MODEL_loads.xml and .mot")
+    ex.add_argument("--loads", metavar="YAML", help="external loads for a model: a YAML "
+                                                   "file with 'loads:' as in a task file")
+    ex.add_argument("--no-actuators", action="store_true",
+                    help="no CoordinateActuator per coordinate")
+    ex.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                    help="gravity [m/s^2] (default: the model's)")
+    ex.set_defaults(func=cmd_export_osim)
 
 
 def cmd_view(args: argparse.Namespace) -> int:
@@ -492,7 +522,7 @@ def _add_view_parser(sub) -> None:
 
 def cmd_loads(args: argparse.Namespace) -> int:
     from .planning.outputs import write_loads_csv, write_loads_outputs
-    from .planning.recorded import motion_loads, read_loads, read_motion
+    from .planning.recorded import motion_loads, read_loads, read_motion, revolute_mask
     from .robot.loading import load_models
 
     requests = _requests(args.fictitious)
@@ -502,7 +532,7 @@ def cmd_loads(args: argparse.Namespace) -> int:
     check_writable(out, folder=out.suffix.lower() != ".csv")
     extended, original = load_models(_model_path(args.model), requests, gravity=args.gravity)
     real = [extended.names[i] for i in extended.real_indices]
-    recording = read_motion(args.motion, real)
+    recording = read_motion(args.motion, real, revolute_mask(extended, real))
     loads = read_loads(args.loads) if args.loads else ()
     result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing)
     print(f"motion: {len(recording.times)} samples over {result.duration:g} s from "
@@ -531,9 +561,10 @@ def _add_loads_parser(sub) -> None:
     lo = sub.add_parser("loads", help="constraint loads along a recorded motion (CSV)")
     lo.add_argument("model", help="DH table, URDF, a bundled model's name, or "
                                   "example-robot-data:<path>")
-    lo.add_argument("--motion", required=True, metavar="CSV",
-                    help="t and one column per real joint (<joint> or q:<joint>) [rad or m]; "
-                         "optional qd:<joint>, qdd:<joint>")
+    lo.add_argument("--motion", required=True, metavar="FILE",
+                    help="CSV: t and one column per real joint (<joint> or q:<joint>) "
+                         "[rad or m], optional qd:<joint>, qdd:<joint>; or an OpenSim "
+                         ".mot/.sto (coordinates named as the joints, inDegrees honoured)")
     lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
     lo.add_argument("--loads", metavar="YAML",
                     help="external loads: a YAML file with 'loads:' as in a task file")

@@ -17,6 +17,12 @@ Two grids, two files each, so no table mixes them:
   ``<joint>:<source>:<component>`` for source ``gravity``, ``external`` and ``inertial``
   (inertia and velocity terms): the split of each requested component, which sums to it.
 
+Both grids are also written as OpenSim Storage files, every digit kept
+(:mod:`fictload.planning.storage`): ``motion<suffix>.sto`` (``time`` and one column per real
+joint, named as the joint, which is the coordinate's name in the model ``fictload
+export-osim`` writes; radians or metres) and ``constraint_loads<suffix>.sto`` (the columns
+of ``constraint_loads<suffix>.csv``).
+
 ``summary.json`` also has a ``scene`` entry (gravity, external loads, end effector, path
 tolerance) that :mod:`fictload.view` reads with the dense files to draw the motion.
 """
@@ -38,6 +44,7 @@ from ..mechanics.loads import ExternalLoad
 from ..robot.model import RobotModel
 from .costs import cost_rate, maintenance_heat
 from .planner import PlanResult, effort_limits
+from .storage import write_storage
 
 DENSE_POINTS = 201
 TIME_NOTE = ("wall_time_s: solver time, i.e. the multi-start's short solves "
@@ -212,9 +219,17 @@ def write_motion_tables(outdir: Path, suffix: str, source: Any, times: np.ndarra
     """
     columns = motion_columns(source, times, rate, extra)
     written = [_write_columns(outdir / f"trajectory{suffix}.csv", columns)]
-    if source.robot.fictitious:
-        loads = {"t": times[:, None], **load_columns(source, times)}
-        written.append(_write_columns(outdir / f"constraint_loads{suffix}.csv", loads))
+    robot = source.robot
+    real = [robot.names[i] for i in robot.real_indices]
+    written.append(write_storage(outdir / f"motion{suffix}.sto",
+                                 {"time": times, **{n: columns[f"q:{n}"] for n in real}},
+                                 "Coordinates"))
+    if robot.fictitious:
+        loads = load_columns(source, times)
+        written.append(_write_columns(outdir / f"constraint_loads{suffix}.csv",
+                                      {"t": times[:, None], **loads}))
+        written.append(write_storage(outdir / f"constraint_loads{suffix}.sto",
+                                     {"time": times, **loads}, "ConstraintLoads"))
     return written
 
 

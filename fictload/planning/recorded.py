@@ -1,7 +1,9 @@
 """Joint constraint loads along a recorded motion (``fictload loads``), like OpenSim's
 JointReaction analysis: the motion is given, not planned.
 
-The motion is a CSV file (lines starting with ``#`` are comments): a column ``t`` [s] and
+The motion is an OpenSim ``.mot`` / ``.sto`` file (:mod:`fictload.planning.storage`:
+coordinates by name, ``inDegrees`` honoured) or a CSV file (lines starting with ``#`` are
+comments): a column ``t`` [s] and
 one column per real joint, named
 ``<joint>`` or ``q:<joint>`` [rad or m]; optionally ``qd:<joint>`` [rad/s or m/s] and
 ``qdd:<joint>`` [rad/s^2 or m/s^2] for every joint (all or none). Extra columns are
@@ -39,6 +41,7 @@ from ..mechanics.loads import ExternalLoad
 from ..mechanics.verify import Check, Verifier, embed
 from ..robot.model import RobotModel
 from .smoothing import smoothing_splines
+from .storage import is_storage, read_storage_motion
 
 
 @dataclass(frozen=True, eq=False)
@@ -94,13 +97,37 @@ class JointProfiles:
                      for k in range(3))
 
 
-def read_motion(path: str | Path, joints: tuple[str, ...] | list[str]) -> RecordedMotion:
-    """Read a motion CSV for the given real joints (see the module docstring).
+def revolute_mask(robot: RobotModel, joints: tuple[str, ...] | list[str]) -> list[bool]:
+    """For each named joint of ``robot``, whether it turns (not slides), length n."""
+    def turns(name: str) -> bool:
+        kind = robot.model.joints[robot.model.getJointId(name)].shortname()
+        return not (kind.startswith("JointModelP") and not kind.startswith("JointModelPlanar"))
+
+    return [turns(j) for j in joints]
+
+
+def read_motion(path: str | Path, joints: tuple[str, ...] | list[str],
+                rotational: list[bool] | None = None) -> RecordedMotion:
+    """Read a motion for the given real joints: a CSV (see the module docstring) or an
+    OpenSim ``.mot`` / ``.sto`` (:mod:`fictload.planning.storage`).
+
+    Args:
+        path: The file.
+        joints: Real joint names, length n.
+        rotational: Storage files only: which joints are revolute (converted from degrees
+            when the file is ``inDegrees=yes``); ``None``: all of them.
 
     Raises:
-        UsageError: Missing file or column, non-numeric value, times not increasing.
+        UsageError: Missing file or column, non-numeric value, times not increasing, a
+            Storage coordinate that is no joint of the model.
     """
     path = Path(path)
+    if is_storage(path):
+        times, q = read_storage_motion(path, joints, rotational or [True] * len(joints))
+        _check_times(path, times)
+        if not np.all(np.isfinite(q)):
+            raise UsageError(f"{path}: the table has non-finite values")
+        return RecordedMotion(times, q, None, None, tuple(joints), str(path))
     try:
         with path.open(newline="") as handle:
             rows = list(csv.reader(line for line in handle if not line.startswith("#")))
@@ -125,10 +152,7 @@ def read_motion(path: str | Path, joints: tuple[str, ...] | list[str]) -> Record
         return None
 
     times = column(["t"], "time [s]")
-    if np.any(np.diff(times) <= 0):
-        k = int(np.flatnonzero(np.diff(times) <= 0)[0])
-        raise UsageError(f"{path}: times must increase: sample {k + 2} (t = {times[k + 1]:g}) "
-                         f"does not come after sample {k + 1} (t = {times[k]:g})")
+    _check_times(path, times)
     q = np.column_stack([column([j, f"q:{j}"], f"joint {j} [rad or m]") for j in joints])
     rates = [[column([f"{key}:{j}"], key, required=False) for j in joints]
              for key in ("qd", "qdd")]
@@ -141,6 +165,13 @@ def read_motion(path: str | Path, joints: tuple[str, ...] | list[str]) -> Record
     if not np.all(np.isfinite(data)):
         raise UsageError(f"{path}: the table has non-finite values")
     return RecordedMotion(times, q, qd, qdd, tuple(joints), str(path))
+
+
+def _check_times(path: Path, times: np.ndarray) -> None:
+    if np.any(np.diff(times) <= 0):
+        k = int(np.flatnonzero(np.diff(times) <= 0)[0])
+        raise UsageError(f"{path}: times must increase: sample {k + 2} (t = {times[k + 1]:g}) "
+                         f"does not come after sample {k + 1} (t = {times[k]:g})")
 
 
 def read_loads(path: str | Path) -> tuple[ExternalLoad, ...]:

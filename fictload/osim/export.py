@@ -1,0 +1,99 @@
+"""``fictload export-osim``: a model, or a task's model and loads, as OpenSim files.
+
+The argument is decided by content, as ``fictload verify`` does: a DH table, extended table
+or URDF (file, bundled name or ``example-robot-data:<path>``) is exported as
+``OUT.osim``; a task file also gives its external loads, written next to it as
+``OUT_loads.xml`` (OpenSim ``ExternalLoads``) and ``OUT_loads.mot`` (their data over the
+task's duration). ``loads`` (a YAML file with ``loads:`` as in a task) does the same for a
+model.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..exceptions import UsageError
+from ..files import check_writable
+from ..mechanics.loads import ExternalLoad
+from .external_loads import write_external_loads
+from .model import OsimExport, write_osim
+
+LOADS_SPAN = 1000.0
+"""Duration [s] of the loads' data rows when no task says one (the loads are constant)."""
+
+
+@dataclass(frozen=True)
+class ExportedFiles:
+    """What :func:`export_osim` wrote.
+
+    Attributes:
+        model: The ``.osim`` file.
+        export: Its content and structure.
+        loads: ``(xml, mot)`` of the external loads, or ``None``.
+    """
+
+    model: Path
+    export: OsimExport
+    loads: tuple[Path, Path] | None = None
+
+
+def _source(text: str):
+    """``(original model, loads, duration or None, source path)`` of the argument."""
+    from ..cli import _verify_kind  # the one rule that tells a model from a task
+    from ..planning.task import load_task, task_models
+    from ..robot.loading import load_models
+
+    kind, path = _verify_kind(text)
+    if kind == "task":
+        task = load_task(path)
+        return task_models(task)[1], tuple(task.loads), float(task.duration), path
+    return load_models(path)[1], (), None, path
+
+
+def export_osim(source: str | os.PathLike, output: str | os.PathLike, *,
+                loads_file: str | os.PathLike | None = None, actuators: bool = True,
+                gravity: tuple[float, float, float] | None = None) -> ExportedFiles:
+    """Write ``output`` (``.osim``) and, with loads, ``<output stem>_loads.xml|.mot``.
+
+    Args:
+        source: Model or task (file, bundled name, ``example-robot-data:<path>``).
+        output: The ``.osim`` file to write.
+        loads_file: YAML with ``loads:``, for a model (a task brings its own).
+        actuators: Add a ``CoordinateActuator`` per coordinate.
+        gravity: Override the model's gravity [m/s^2].
+
+    Raises:
+        UsageError: Loads given twice, or the output is not writable.
+        ConversionError: The model cannot be expressed in OpenSim.
+    """
+    import numpy as np
+    import pinocchio as pin
+
+    from ..planning.recorded import read_loads
+    from ..view.scene import _package_dirs
+
+    output = Path(output)
+    if output.suffix.lower() != ".osim":
+        raise UsageError(f"{output}: the model file must end in .osim")
+    check_writable(output)
+    robot, loads, duration, path = _source(os.fspath(source))
+    if loads_file is not None:
+        if loads:
+            raise UsageError(f"{path}: the task has its own loads; --loads is for a model")
+        loads = read_loads(loads_file)
+    if gravity is not None:
+        robot.model.gravity = pin.Motion(np.array(gravity, dtype=float), np.zeros(3))
+    loads_path = output.with_name(f"{output.stem}_loads.xml") if loads else None
+    if loads_path is not None:
+        check_writable(loads_path)
+    base = path.parent if Path(path).suffix.lower() == ".urdf" else None
+    export = write_osim(robot, output, source=str(path), actuators=actuators,
+                        package_dirs=_package_dirs(), base_dir=base)
+    written = None
+    if loads_path is not None:
+        span = (0.0, duration if duration is not None else LOADS_SPAN)
+        written = write_external_loads(tuple[ExternalLoad, ...](loads), export.bodies,
+                                       loads_path, span, source=str(path))
+    return ExportedFiles(output, export, written)
