@@ -1,0 +1,242 @@
+"""OpenSim as an independent oracle of fictload's constraint loads, and the OpenSim files.
+
+Each case exports a model with ``fictload export-osim`` (plain XML, no OpenSim involved),
+drives it in OpenSim with a motion through OpenSim's own inverse dynamics and JointReaction
+(:mod:`tests.osim_oracle`), and compares JointReaction's loads with fictload's fictitious
+joints: <= 1e-6 of the joint's largest load on every measured component. The models with
+massless DH rows (human21) carry 1e-10 kg placeholders (:mod:`fictload.osim.model`), which
+is why they agree to ~1e-10 and not to the last digit.
+
+Skipped with their reason when OpenSim is not installed (``pip install fictload[opensim]``).
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from helpers import ROOT, valid_table_dict, write_table
+from osim_oracle import Reaction, joint_reactions
+
+from fictload.cli import main
+from fictload.mechanics.constraints import COMPONENT_INDEX, ConstraintLoadSolver, JointLoads
+from fictload.mechanics.verify import embed, regular_sine_motion
+from fictload.models.bundled import bundled_models, bundled_tasks
+from fictload.osim.export import export_osim
+from fictload.planning.bspline import BSplineBasis
+from fictload.planning.recorded import read_loads
+from fictload.planning.task import load_task, task_models
+from fictload.robot.loading import load_models
+
+osim = pytest.importorskip("opensim", reason="OpenSim is not installed (pip install "
+                                             "fictload[opensim]); the OpenSim oracle needs it")
+
+TOLERANCE = 1e-6
+UR5 = "example-robot-data:ur_description/urdf/ur5_robot.urdf"
+MOTIONS = ROOT / "fictload" / "motions"
+
+
+def relative_error(ours: JointLoads, reaction: Reaction) -> float:
+    """Largest |OpenSim - fictload| over the measured components, relative to the
+    joint's largest load component."""
+    theirs = reaction.in_reporting_frame(ours.frame)[:, [COMPONENT_INDEX[c]
+                                                          for c in ours.components]]
+    return float(np.abs(theirs - ours.values).max() / np.abs(ours.wrench).max())
+
+
+@dataclass(frozen=True)
+class Case:
+    """One model, requests, loads and motion: fictload's loads and OpenSim's."""
+
+    ours: dict[str, JointLoads]
+    theirs: dict[str, Reaction]
+
+
+def run_case(tmp: Path, source: str, requests: list[str], motion, loads_yaml: Path | None,
+             samples: int = 21, duration: float = 2.0) -> Case:
+    """``source``: a model, or a task (its model and loads); ``loads_yaml``: loads for a
+    model."""
+    done = export_osim(source, tmp / "model.osim", loads_file=loads_yaml)
+    if source in bundled_tasks():
+        task = load_task(bundled_tasks()[source])
+        model, loads = task.model, task.loads
+    else:
+        model = bundled_models().get(source, source)
+        loads = read_loads(loads_yaml) if loads_yaml else ()
+    extended, original = load_models(model, requests)
+    times = np.linspace(0.0, duration, samples)
+    if motion is None:
+        motion = regular_sine_motion(original, duration)[0]
+    q, qd, qdd = motion(times)
+    ours = ConstraintLoadSolver(extended, loads).solve(embed(extended, q), embed(extended, qd),
+                                                       embed(extended, qdd))
+    real = [extended.names[i] for i in extended.real_indices]
+    theirs = joint_reactions(done.model, times, q, qd, qdd, real, list(ours), tmp,
+                             None if done.loads is None else done.loads[0])
+    return Case(ours, theirs)
+
+
+def planned_3r_motion():
+    """The bundled planned motion of the paper's 3R pull (a B-spline of ``fictload plan``)."""
+    plan = json.loads((MOTIONS / "planar3r_pull_1N_plan.json").read_text())
+    P = np.array(plan["values"])
+    basis = BSplineBasis(degree=plan["degree"], n_control=plan["control_points"],
+                         duration=plan["duration"])
+
+    def motion(t):
+        return tuple(B @ P for B in basis.matrices(np.asarray(t, dtype=float)))
+
+    return motion
+
+
+def arm_table(tmp: Path, convention: str) -> Path:
+    """Two links, revolute then prismatic, in either DH convention."""
+    data = copy.deepcopy(valid_table_dict())
+    data["convention"] = convention
+    return write_table(tmp, data, f"arm_{convention}.yaml")
+
+
+def local_load(tmp: Path) -> Path:
+    """A load with link-fixed components on the prismatic link (OpenSim: force expressed
+    in that body)."""
+    path = tmp / "loads.yaml"
+    path.write_text(yaml.safe_dump({"loads": [
+        {"link": "elbow_link", "point": [0.1, -0.05, 0.02], "force": [3.0, -2.0, 5.0],
+         "moment": [0.2, 0.1, -0.3], "frame": "local"}]}))
+    return path
+
+
+@pytest.fixture(scope="module")
+def planar3r_child(tmp_path_factory) -> Case:
+    tmp = tmp_path_factory.mktemp("osim_3r")
+    return run_case(tmp, "planar3r_pull_1N_fict",
+                    ["j2:fx,fy,fz,mx,my", "j3:fx,fy,mx,my"], planned_3r_motion(),
+                    None, samples=41)
+
+
+def test_export_loads_in_opensim(tmp_path):
+    """The bundled 3R, human21 and a UR5 load and initSystem() in OpenSim, with the
+    coordinates, limits, masses and gravity of fictload's model."""
+    for source in ("planar3r", "human21", UR5):
+        out = tmp_path / f"{source.split('/')[-1]}.osim"
+        assert main(["export-osim", source, "-o", str(out)]) == 0
+        model = osim.Model(str(out))
+        model.initSystem()
+        _, original = load_models(bundled_models().get(source, source))
+        real = list(original.names)
+        coordinates = model.getCoordinateSet()
+        assert [coordinates.get(i).getName() for i in range(coordinates.getSize())] == real
+        for i, name in enumerate(real):
+            c = coordinates.get(name)
+            assert (c.getRangeMin(), c.getRangeMax()) == (original.lower[i], original.upper[i])
+        mass = sum(model.getBodySet().get(i).getMass()
+                   for i in range(model.getBodySet().getSize()))
+        assert mass == pytest.approx(sum(i.mass for i in original.model.inertias), abs=1e-8)
+        g = model.getGravity()
+        assert [g.get(i) for i in range(3)] == list(original.model.gravity.linear)
+
+
+def test_3r_planned_child_frame(planar3r_child):
+    """The paper's 3R plan with its 1 N pull, joints 2 and 3, child frame."""
+    for joint, ours in planar3r_child.ours.items():
+        assert relative_error(ours, planar3r_child.theirs[joint]) <= TOLERANCE, joint
+
+
+def test_oracle_fails_on_flipped_sign_or_frame(planar3r_child):
+    """The comparison can fail: a sign flip, one flipped component, or reporting the
+    child-frame loads in the parent frame (J at q = 0) are all caught."""
+    for joint, ours in planar3r_child.ours.items():
+        theirs = planar3r_child.theirs[joint]
+        flipped = JointLoads(ours.joint, ours.frame, ours.components, -ours.values,
+                             ours.wrench, ours.wrench_world, ours.by_source, ours.frames)
+        assert relative_error(flipped, theirs) > 0.1
+        one = ours.values.copy()
+        one[:, 1] *= -1.0
+        assert relative_error(JointLoads(ours.joint, ours.frame, ours.components, one,
+                                         ours.wrench, ours.wrench_world, ours.by_source,
+                                         ours.frames), theirs) > 0.1
+        wrong_frame = JointLoads(ours.joint, "parent", ours.components, ours.values,
+                                 ours.wrench, ours.wrench_world, ours.by_source, ours.frames)
+        assert relative_error(wrong_frame, theirs) > 0.01
+
+
+@pytest.mark.parametrize("convention", ["modified", "standard"])
+def test_prismatic_joint_with_local_load(tmp_path, convention):
+    """A revolute and a prismatic joint (SliderJoint), both DH conventions, both sides,
+    with a link-fixed load."""
+    table = arm_table(tmp_path, convention)
+    for requests in (["shoulder:fx,fy,fz,mx,my", "elbow:fx,fy,mx,my,mz"],
+                     ["shoulder:fx,fy,fz,mx,my:parent", "elbow:fx,fy,mx,my,mz:parent"]):
+        case = run_case(tmp_path, str(table), requests, None, local_load(tmp_path))
+        for joint, ours in case.ours.items():
+            assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, (requests, joint)
+
+
+def test_3r_planned_parent_frame(tmp_path):
+    case = run_case(tmp_path, "planar3r_pull_1N_fict",
+                    ["j2:fx,fy,fz,mx,my:parent", "j3:fx,fy,fz,mx,my:parent"],
+                    planned_3r_motion(), None, samples=41)
+    for joint, ours in case.ours.items():
+        assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
+
+
+def test_human21_elbow_and_shoulder_with_task_loads(tmp_path):
+    """The human model (21 joints) along a smooth motion with the lever-pull task's loads:
+    the elbow in the child frame, the shoulder in the parent frame."""
+    task = load_task(bundled_tasks()["human_lever_pull"])
+    loads = tmp_path / "loads.yaml"
+    loads.write_text(yaml.safe_dump({"loads": [
+        {"link": ld.frame, "point": list(ld.point), "force": list(ld.force),
+         "moment": list(ld.moment), "frame": ld.expressed_in} for ld in task.loads]}))
+    assert task_models(task)[1].names == load_models(bundled_models()["human21"])[1].names
+    case = run_case(tmp_path, "human21", ["elbow_flex", "shoulder_abd:fx,fy,fz,mx,my:parent"],
+                    None, loads)
+    for joint, ours in case.ours.items():
+        assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
+
+
+def test_ur5_urdf(tmp_path):
+    """An example-robot-data URDF (UR5): elbow child side, wrist 2 parent side."""
+    case = run_case(tmp_path, UR5, ["elbow_joint", "wrist_2_joint:fx,fy,fz,mx,my:parent"],
+                    None, None)
+    for joint, ours in case.ours.items():
+        assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
+
+
+def test_opensim_mot_drives_fictload_loads(tmp_path, capsys):
+    """A .mot written by OpenSim's own API (inDegrees=yes) gives the same loads as the same
+    motion in a CSV, and the .sto outputs load in opensim.TimeSeriesTable, every digit."""
+    _, original = load_models(bundled_models()["human21"])
+    times = np.linspace(0.0, 1.0, 26)
+    q = regular_sine_motion(original, 1.0)[0](times)[0]
+    table = osim.TimeSeriesTable()
+    table.setColumnLabels(list(original.names))
+    for t, row in zip(times, np.degrees(q), strict=True):
+        table.appendRow(float(t), osim.RowVector(row.tolist()))
+    table.addTableMetaDataString("inDegrees", "yes")
+    mot = tmp_path / "ik.mot"
+    osim.STOFileAdapter.write(table, str(mot))
+    csv = tmp_path / "motion.csv"
+    csv.write_text("t," + ",".join(original.names) + "\n" + "\n".join(
+        ",".join(repr(float(v)) for v in (t, *row)) for t, row in zip(times, q, strict=True)))
+    for source, out in ((mot, "from_mot"), (csv, "from_csv")):
+        assert main(["loads", "human21", "--motion", str(source), "-f", "elbow_flex",
+                     "--smoothing", "1e-8", "--no-plots", "-o", str(tmp_path / out)]) == 0
+    a = osim.TimeSeriesTable(str(tmp_path / "from_mot" / "constraint_loads.sto"))
+    b = osim.TimeSeriesTable(str(tmp_path / "from_csv" / "constraint_loads.sto"))
+    labels = list(a.getColumnLabels())
+    assert "elbow_flex:fx" in labels and labels == list(b.getColumnLabels())
+    A, B = a.getMatrix().to_numpy(), b.getMatrix().to_numpy()
+    assert np.abs(A - B).max() <= 1e-9 * np.abs(B).max()  # degrees there and back
+    csv_out = np.genfromtxt(tmp_path / "from_mot" / "constraint_loads.csv", delimiter=",",
+                            names=True)
+    np.testing.assert_allclose(A[:, labels.index("elbow_flex:fx")], csv_out["elbow_flexfx"],
+                               rtol=1e-9, atol=1e-9)
+    motion = osim.TimeSeriesTable(str(tmp_path / "from_mot" / "motion.sto"))
+    assert list(motion.getColumnLabels()) == list(original.names)
+    assert np.array_equal(np.array(motion.getIndependentColumn()), times)
