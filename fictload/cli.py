@@ -475,7 +475,8 @@ def build_parser() -> argparse.ArgumentParser:
 def cmd_export_osim(args: argparse.Namespace) -> int:
     from .osim.export import export_osim
 
-    done = export_osim(args.model, args.output, loads_file=args.loads,
+    kind, path = _verify_kind(args.model)
+    done = export_osim(path, args.output, task=kind == "task", loads_file=args.loads,
                        actuators=not args.no_actuators, gravity=args.gravity)
     joints = done.export.joints
     moving = sum(kind != "WeldJoint" for _, kind in joints)

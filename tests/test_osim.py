@@ -61,13 +61,14 @@ def run_case(tmp: Path, source: str, requests: list[str], motion, loads_yaml: Pa
              samples: int = 21, duration: float = 2.0) -> Case:
     """``source``: a model, or a task (its model and loads); ``loads_yaml``: loads for a
     model."""
-    done = export_osim(source, tmp / "model.osim", loads_file=loads_yaml)
-    if source in bundled_tasks():
+    is_task = source in bundled_tasks()
+    if is_task:
         task = load_task(bundled_tasks()[source])
-        model, loads = task.model, task.loads
+        path, model, loads = bundled_tasks()[source], task.model, task.loads
     else:
-        model = bundled_models().get(source, source)
+        path = model = bundled_models().get(source, source)
         loads = read_loads(loads_yaml) if loads_yaml else ()
+    done = export_osim(path, tmp / "model.osim", task=is_task, loads_file=loads_yaml)
     extended, original = load_models(model, requests)
     times = np.linspace(0.0, duration, samples)
     if motion is None:

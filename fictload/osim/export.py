@@ -1,6 +1,7 @@
 """``fictload export-osim``: a model, or a task's model and loads, as OpenSim files.
 
-The argument is decided by content, as ``fictload verify`` does: a DH table, extended table
+The command line decides by content whether its argument is a model or a task (as
+``fictload verify`` does): a DH table, extended table
 or URDF (file, bundled name or ``example-robot-data:<path>``) is exported as
 ``OUT.osim``; a task file also gives its external loads, written next to it as
 ``OUT_loads.xml`` (OpenSim ``ExternalLoads``) and ``OUT_loads.mot`` (their data over the
@@ -39,27 +40,26 @@ class ExportedFiles:
     loads: tuple[Path, Path] | None = None
 
 
-def _source(text: str):
-    """``(original model, loads, duration or None, source path)`` of the argument."""
-    from ..cli import _verify_kind  # the one rule that tells a model from a task
+def _source(path: Path, task: bool):
+    """``(original model, loads, duration or None)`` of a model or task file."""
     from ..planning.task import load_task, task_models
     from ..robot.loading import load_models
 
-    kind, path = _verify_kind(text)
-    if kind == "task":
-        task = load_task(path)
-        return task_models(task)[1], tuple(task.loads), float(task.duration), path
-    return load_models(path)[1], (), None, path
+    if task:
+        loaded = load_task(path)
+        return task_models(loaded)[1], tuple(loaded.loads), float(loaded.duration)
+    return load_models(path)[1], (), None
 
 
-def export_osim(source: str | os.PathLike, output: str | os.PathLike, *,
+def export_osim(source: str | os.PathLike, output: str | os.PathLike, *, task: bool = False,
                 loads_file: str | os.PathLike | None = None, actuators: bool = True,
                 gravity: tuple[float, float, float] | None = None) -> ExportedFiles:
     """Write ``output`` (``.osim``) and, with loads, ``<output stem>_loads.xml|.mot``.
 
     Args:
-        source: Model or task (file, bundled name, ``example-robot-data:<path>``).
+        source: Model file (or ``example-robot-data:<path>``), or a task file.
         output: The ``.osim`` file to write.
+        task: ``source`` is a task: export its model and its loads.
         loads_file: YAML with ``loads:``, for a model (a task brings its own).
         actuators: Add a ``CoordinateActuator`` per coordinate.
         gravity: Override the model's gravity [m/s^2].
@@ -78,7 +78,10 @@ def export_osim(source: str | os.PathLike, output: str | os.PathLike, *,
     if output.suffix.lower() != ".osim":
         raise UsageError(f"{output}: the model file must end in .osim")
     check_writable(output)
-    robot, loads, duration, path = _source(os.fspath(source))
+    from ..robot.loading import resolve_source
+
+    path = resolve_source(source)
+    robot, loads, duration = _source(path, task)
     if loads_file is not None:
         if loads:
             raise UsageError(f"{path}: the task has its own loads; --loads is for a model")
