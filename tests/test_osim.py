@@ -142,6 +142,21 @@ def test_export_loads_in_opensim(tmp_path):
         assert [g.get(i) for i in range(3)] == list(original.model.gravity.linear)
 
 
+def test_export_of_models_with_fictitious_joints(tmp_path):
+    """URDFs with fictitious joints (add-fictitious, dh2urdf -f) and an extended table
+    export without them (welds, or the table it came from) and initSystem() in OpenSim."""
+    urdf_f, dh_f, extended = (tmp_path / n for n in ("ur5_f.urdf", "p3f.urdf", "p3.yaml"))
+    assert main(["add-fictitious", UR5, "-f", "elbow_joint", "-o", str(urdf_f)]) == 0
+    assert main(["dh2urdf", "planar3r", "-f", "j3", "-o", str(dh_f)]) == 0
+    assert main(["extend", "planar3r", "-f", "j3", "-o", str(extended)]) == 0
+    for source, coordinates in ((urdf_f, 6), (dh_f, 3), (extended, 3)):
+        out = source.with_suffix(".osim")
+        assert main(["export-osim", str(source), "-o", str(out)]) == 0
+        model = osim.Model(str(out))
+        model.initSystem()
+        assert model.getCoordinateSet().getSize() == coordinates
+
+
 def test_3r_planned_child_frame(planar3r_child):
     """The paper's 3R plan with its 1 N pull, joints 2 and 3, child frame."""
     for joint, ours in planar3r_child.ours.items():
@@ -241,3 +256,91 @@ def test_opensim_mot_drives_fictload_loads(tmp_path, capsys):
     motion = osim.TimeSeriesTable(str(tmp_path / "from_mot" / "motion.sto"))
     assert list(motion.getColumnLabels()) == list(original.names)
     assert np.array_equal(np.array(motion.getIndependentColumn()), times)
+
+
+def _matrix(rotation) -> np.ndarray:
+    return np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
+
+
+def test_orientation_angles_are_opensims(tmp_path):
+    """body_fixed_xyz gives the angles OpenSim turns back into the same rotation, also at
+    gimbal lock."""
+    from scipy.spatial.transform import Rotation
+
+    from fictload.osim import body_fixed_xyz
+
+    rotations = list(Rotation.random(20, random_state=1).as_matrix())
+    rotations += [Rotation.from_euler("XYZ", [0.3, s * np.pi / 2, 0.7]).as_matrix()
+                  for s in (1, -1)]
+    for R in rotations:
+        angles = osim.Vec3(*body_fixed_xyz(R))
+        frame = osim.PhysicalOffsetFrame()
+        frame.set_orientation(angles)
+        frame.finalizeFromProperties()  # the offset transform is made from the property
+        transform = frame.getOffsetTransform()
+        np.testing.assert_allclose(_matrix(transform.R()), R, rtol=0, atol=1e-12)
+
+
+def test_visuals_sit_where_the_urdf_puts_them(tmp_path):
+    """Every exported visual frame of the UR5 (its STL collision meshes) and of the 3R
+    (cylinders, spheres) is, at random joint values, where Pinocchio's link frame times the
+    URDF origin puts it; an OpenSim cylinder's axis (y) is the URDF cylinder's (z)."""
+    import pinocchio as pin
+    import yourdfpy
+
+    rng = np.random.default_rng(5)
+    for source in (UR5, "planar3r"):
+        out = tmp_path / "visuals.osim"
+        assert main(["export-osim", source, "-o", str(out)]) == 0
+        _, robot = load_models(bundled_models().get(source, source))
+        urdf = yourdfpy.URDF.load(__import__("io").BytesIO(robot.urdf.encode()),
+                                  build_scene_graph=False, load_meshes=False)
+        model = osim.Model(str(out))
+        state = model.initSystem()
+        data = robot.model.createData()
+        q = rng.uniform(np.maximum(robot.lower, -3), np.minimum(robot.upper, 3))
+        for name, value in zip(robot.names, q, strict=True):
+            model.getCoordinateSet().get(name).setValue(state, float(value), False)
+        model.realizePosition(state)
+        pin.framesForwardKinematics(robot.model, data, q)
+        checked = 0
+        for link in urdf.robot.links:
+            elements = link.visuals
+            if source == UR5:  # COLLADA visuals: the export draws the collision STL
+                elements = [c for c in link.collisions if c.geometry.mesh is not None]
+            for k, element in enumerate(elements):
+                path = f"/bodyset/{link.name}/{link.name}_visual_{k}"
+                if not model.hasComponent(path):
+                    continue
+                frame = osim.PhysicalOffsetFrame.safeDownCast(model.getComponent(path))
+                X = frame.getTransformInGround(state)
+                origin = np.eye(4) if element.origin is None else element.origin
+                expected = data.oMf[robot.model.getFrameId(link.name)].homogeneous @ origin
+                R = _matrix(X.R())
+                if element.geometry.cylinder is not None:
+                    np.testing.assert_allclose(R[:, 1], expected[:3, 2], atol=1e-12)
+                else:
+                    np.testing.assert_allclose(R, expected[:3, :3], atol=1e-12)
+                p = X.p()
+                np.testing.assert_allclose([p.get(i) for i in range(3)], expected[:3, 3],
+                                           atol=1e-12)
+                checked += 1
+        assert checked >= (6 if source == UR5 else 3)
+
+
+def test_plan_writes_storage_files_opensim_reads(tmp_path):
+    """fictload plan's motion.sto and constraint_loads.sto: OpenSim's TimeSeriesTable
+    reads them, with the joints' names and every digit (the CSVs carry 10)."""
+    out = tmp_path / "plan"
+    assert main(["plan", "planar3r_pull_1N_fict", "--no-plots", "-q", "-o", str(out)]) == 0
+    loads = osim.TimeSeriesTable(str(out / "constraint_loads.sto"))
+    csv_text = (out / "constraint_loads.csv").read_text().splitlines()
+    header = csv_text[0].split(",")
+    table = np.array([line.split(",") for line in csv_text[1:]], dtype=float)
+    assert list(loads.getColumnLabels()) == header[1:]
+    values = loads.getMatrix().to_numpy()
+    np.testing.assert_allclose(values, table[:, 1:], rtol=1e-9, atol=1e-9)
+    motion = osim.TimeSeriesTable(str(out / "motion.sto"))
+    assert list(motion.getColumnLabels()) == ["j1", "j2", "j3"]
+    assert motion.getTableMetaDataAsString("inDegrees") == "no"
+    assert motion.getNumRows() == load_task(bundled_tasks()["planar3r_pull_1N_fict"]).samples

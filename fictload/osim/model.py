@@ -260,19 +260,18 @@ def _mass(link: yourdfpy.Link) -> float:
 
 
 def _placeholder_bodies(robot: yourdfpy.Robot) -> set[str]:
-    """Massless links that Simbody would refuse: the child of a moving joint that reaches
-    no mass through fixed joints (Simbody merges welded bodies, and a massless merged body
-    after a joint is 'terminal' or followed by another massless one)."""
+    """Massless links that Simbody would refuse: the child of a moving joint with no
+    massive link welded directly to it (Simbody calls it a 'terminal massless body' when
+    another massless body or nothing follows; measured: a massive body one weld away is
+    enough, two welds away is not)."""
     links = {link.name: link for link in robot.links}
     welded: dict[str, list[str]] = {}
     for j in robot.joints:
         if j.type == "fixed":
             welded.setdefault(j.parent, []).append(j.child)
-
-    def reaches_mass(name: str) -> bool:
-        return _mass(links[name]) > 0.0 or any(reaches_mass(c) for c in welded.get(name, ()))
-
-    return {j.child for j in robot.joints if j.type != "fixed" and not reaches_mass(j.child)}
+    return {j.child for j in robot.joints
+            if j.type != "fixed" and _mass(links[j.child]) == 0.0
+            and not any(_mass(links[c]) > 0.0 for c in welded.get(j.child, ()))}
 
 
 def _coordinate(name: str, lower: float, upper: float, clamped: bool) -> etree._Element:
