@@ -7,6 +7,7 @@ import os
 import re
 import shlex
 
+import numpy as np
 import pytest
 from helpers import ROOT
 
@@ -54,6 +55,21 @@ def test_page_runs(tmp_path, capsys, monkeypatch):
     print("docs JointReaction difference", namespace["worst"])
     assert namespace["worst"] < 1e-6  # JointReaction = fictload's constraint loads
     assert (tmp_path / "from_ik" / "constraint_loads.sto").is_file()
+    # OpenSim's IK recovered the motion the markers came from, and fictload read it so.
+    from fictload.planning.storage import read_storage_motion
+
+    names = list(namespace["human"].names)
+    _, q_ik = read_storage_motion(tmp_path / "ik.mot", names, [True] * len(names))
+    print("docs IK fit", np.abs(q_ik - namespace["q_true"]).max())
+    assert np.abs(q_ik - namespace["q_true"]).max() < 0.02
+    import opensim
+
+    table = opensim.TimeSeriesTable(str(tmp_path / "ik.mot"))  # OpenSim's own reading
+    assert list(table.getColumnLabels()) == names
+    assert np.array_equal(q_ik, np.radians(table.getMatrix().to_numpy()))
+    traj = opensim.TimeSeriesTable(str(tmp_path / "from_ik" / "motion.sto"))
+    q_read = traj.getMatrix().to_numpy()
+    assert np.abs(q_read - q_ik).max() < 0.02  # GCV smooths the IK jitter, no more
     assert os.path.getsize(tmp_path / "planar3r_loads.mot") > 0
 
 
