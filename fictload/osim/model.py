@@ -10,11 +10,11 @@ rows, see below) and the model's gravity. Mapping, URDF element by element:
   the centre of mass in the body frame: the URDF inertial frame's rotation is applied);
   the root link ``world``, if there is one, is OpenSim's ``ground``, any other root link
   is welded to it (``WeldJoint`` ``<root>_to_ground``);
-* a ``revolute`` or ``continuous`` joint becomes a ``PinJoint``, a ``prismatic`` one a
+* a ``revolute`` joint becomes a ``PinJoint``, a ``prismatic`` one a
   ``SliderJoint``, a ``fixed`` one a ``WeldJoint``, each named as the URDF joint, with one
   ``Coordinate`` named as the joint (so that fictload's joint names are the coordinate
   names of motion files, :mod:`fictload.planning.storage`), its range the joint limits
-  (``continuous``: not clamped);
+  (clamped);
 * the joint frames are fictload's reporting frames J (:mod:`fictload.robot.urdf_fictitious`:
   ``J = P * O * R_align``, z along the joint axis): a ``PinJoint`` turns about z of its
   frames, so its parent frame is J at q = 0 and its child frame is J moving with the joint;
@@ -274,12 +274,12 @@ def _placeholder_bodies(robot: yourdfpy.Robot) -> set[str]:
             and not any(_mass(links[c]) > 0.0 for c in welded.get(j.child, ()))}
 
 
-def _coordinate(name: str, lower: float, upper: float, clamped: bool) -> etree._Element:
+def _coordinate(name: str, lower: float, upper: float) -> etree._Element:
     coordinate = etree.Element("Coordinate", name=name)
     _sub(coordinate, "default_value", "0")
     _sub(coordinate, "default_speed_value", "0")
     _sub(coordinate, "range", _vec([lower, upper]))
-    _sub(coordinate, "clamped", "true" if clamped else "false")
+    _sub(coordinate, "clamped", "true")
     _sub(coordinate, "locked", "false")
     return coordinate
 
@@ -351,7 +351,7 @@ def osim_document(robot: RobotModel, *, source: str = "model",
         origin = np.eye(4) if j.origin is None else np.asarray(j.origin, dtype=float)
         if j.type == "fixed":
             kind, in_parent, in_child, coordinate = "WeldJoint", origin, np.eye(4), None
-        elif j.type in ("revolute", "continuous", "prismatic"):
+        elif j.type in ("revolute", "prismatic"):  # fictload's models have no others
             axis = np.array([0.0, 0.0, 1.0]) if j.axis is None else np.asarray(j.axis, float)
             align = axis_alignment(axis)
             if j.type == "prismatic":
@@ -359,15 +359,11 @@ def osim_document(robot: RobotModel, *, source: str = "model",
             else:
                 kind = "PinJoint"
             in_parent, in_child = origin @ _homogeneous(align), _homogeneous(align)
-            limited = j.type != "continuous" and j.limit is not None \
-                and j.limit.lower is not None and j.limit.upper is not None
-            lower, upper = ((float(j.limit.lower), float(j.limit.upper)) if limited
-                            else (-math.pi, math.pi))
-            coordinate = _coordinate(j.name, lower, upper, limited)
+            coordinate = _coordinate(j.name, float(j.limit.lower), float(j.limit.upper))
             coordinates.append(j.name)
         else:
             raise ConversionError(f"{source}: joint {j.name} is {j.type}; OpenSim export "
-                                  "handles revolute, continuous, prismatic and fixed joints")
+                                  "handles revolute, prismatic and fixed joints")
         joints.append((j.name, kind))
         writer.joint(jointset, j.name, kind, j.parent, j.child, in_parent, in_child,
                      coordinate)
