@@ -1,5 +1,8 @@
 """OpenSim as an oracle: inverse dynamics, then JointReaction through AnalyzeTool.
 
+Every function that imports ``opensim`` is meant to run in the :func:`opensim_process`
+(a separate interpreter), never in the test process itself.
+
 A motion (q, q', q'' at sample times) drives the exported model: OpenSim's own
 ``InverseDynamicsSolver`` gives the generalized forces that produce q'' (gravity and the
 ExternalLoads included), they are written as the controls of the model's
@@ -15,13 +18,35 @@ J's axes using OpenSim's own pose of the joint's child or parent frame.
 
 from __future__ import annotations
 
+import importlib.util
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from fictload.osim.model import _SLIDER_FRAME
 from fictload.planning.storage import read_storage, write_storage
+
+NO_OPENSIM = importlib.util.find_spec("opensim") is None
+SKIP_REASON = ("OpenSim is not installed (pip install fictload[opensim]); the OpenSim "
+               "oracle needs it")
+
+
+def opensim_pool():
+    """Generator for a module-scoped fixture (``opensim_process =
+    pytest.fixture(scope="module")(opensim_pool)`` in the test module): one fresh Python
+    process (spawned) in which every function here that uses OpenSim runs. OpenSim 4.6's
+    wheel bundles its own CasADi, and in one process ``import opensim`` and ``import
+    casadi`` (the IPOPT tests) fail whichever comes second (undefined symbols). Use
+    ``opensim_process.submit(function, *args).result()``."""
+    if NO_OPENSIM:
+        pytest.skip(SKIP_REASON)
+    with ProcessPoolExecutor(max_workers=1,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool
 
 
 @dataclass(frozen=True)
@@ -190,3 +215,85 @@ def analyze_setup(osim_file: Path, states: Path, controls: Path, joints: list[st
   </AnalyzeTool>
 </OpenSimDocument>
 """
+
+
+def model_summary(osim_file: Path) -> dict:
+    """Coordinates ``(name, range min, range max)``, total mass [kg] and gravity [m/s^2]
+    of a model as OpenSim reads it, after ``initSystem()``."""
+    import opensim as osim
+
+    model = osim.Model(str(osim_file))
+    model.initSystem()
+    coordinates = model.getCoordinateSet()
+    bodies = model.getBodySet()
+    g = model.getGravity()
+    return {"coordinates": [(coordinates.get(i).getName(), coordinates.get(i).getRangeMin(),
+                             coordinates.get(i).getRangeMax())
+                            for i in range(coordinates.getSize())],
+            "mass": sum(bodies.get(i).getMass() for i in range(bodies.getSize())),
+            "gravity": [g.get(i) for i in range(3)]}
+
+
+def _matrix(rotation) -> np.ndarray:
+    return np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
+
+
+def offset_rotations(angles: list[tuple[float, float, float]]) -> list[np.ndarray]:
+    """The rotation OpenSim makes of each ``orientation`` of a PhysicalOffsetFrame."""
+    import opensim as osim
+
+    out = []
+    for a in angles:
+        frame = osim.PhysicalOffsetFrame()
+        frame.set_orientation(osim.Vec3(*a))
+        frame.finalizeFromProperties()  # the offset transform is made from the property
+        out.append(_matrix(frame.getOffsetTransform().R()))
+    return out
+
+
+def visual_frames(osim_file: Path, values: dict[str, float]) -> dict[str, tuple]:
+    """Ground pose ``(R (3, 3), p (3,), geometry class)`` of every visual offset frame
+    (``/bodyset/<link>/<link>_visual_<k>``) at the given coordinate values."""
+    import opensim as osim
+
+    model = osim.Model(str(osim_file))
+    state = model.initSystem()
+    for name, value in values.items():
+        model.getCoordinateSet().get(name).setValue(state, float(value), False)
+    model.realizePosition(state)
+    out = {}
+    for frame in model.getComponentsList():
+        if frame.getConcreteClassName() != "PhysicalOffsetFrame" or \
+                "_visual_" not in frame.getName():
+            continue
+        frame = osim.PhysicalOffsetFrame.safeDownCast(frame)
+        X = frame.getTransformInGround(state)
+        out[frame.getAbsolutePathString()] = (
+            _matrix(X.R()), np.array([X.p().get(i) for i in range(3)]),
+            frame.get_attached_geometry(0).getConcreteClassName())
+    return out
+
+
+def read_table(path: Path) -> tuple[list[str], np.ndarray, np.ndarray, dict[str, str]]:
+    """``opensim.TimeSeriesTable(path)``: labels, times (N,), values (N, m), and the
+    metadata keys ``inDegrees`` (when present)."""
+    import opensim as osim
+
+    table = osim.TimeSeriesTable(str(path))
+    meta = {}
+    if table.hasTableMetaDataKey("inDegrees"):
+        meta["inDegrees"] = table.getTableMetaDataAsString("inDegrees")
+    return (list(table.getColumnLabels()), np.array(table.getIndependentColumn()),
+            table.getMatrix().to_numpy(), meta)
+
+
+def write_mot(path: Path, labels: list[str], times: np.ndarray, values: np.ndarray) -> None:
+    """A ``.mot`` in degrees written by OpenSim's own ``STOFileAdapter``."""
+    import opensim as osim
+
+    table = osim.TimeSeriesTable()
+    table.setColumnLabels(labels)
+    for t, row in zip(times, values, strict=True):
+        table.appendRow(float(t), osim.RowVector(np.asarray(row, dtype=float).tolist()))
+    table.addTableMetaDataString("inDegrees", "yes")
+    osim.STOFileAdapter.write(table, str(path))

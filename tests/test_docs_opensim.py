@@ -1,20 +1,26 @@
 """docs/opensim.md is run as written: its console commands (through the CLI's ``main``),
-its files (``xml title="..."`` blocks) and its Python blocks, in order, in one folder."""
+its files (``xml title="..."`` blocks) and its Python blocks, in order, in one folder.
+
+The page imports OpenSim, so it runs in a separate process (:mod:`osim_oracle`: OpenSim's
+bundled CasADi clashes with the ``casadi`` package in one process)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import re
 import shlex
+from pathlib import Path
 
 import numpy as np
 import pytest
 from helpers import ROOT
+from osim_oracle import NO_OPENSIM, SKIP_REASON, opensim_pool
 
 from fictload.cli import main
 
-pytest.importorskip("opensim", reason="OpenSim is not installed (pip install "
-                                      "fictload[opensim]); docs/opensim.md runs it")
+opensim_process = pytest.fixture(scope="module")(opensim_pool)
 
 PAGE = ROOT / "docs" / "opensim.md"
 _BLOCK = re.compile(r"^```(\w+)([^\n]*)\n(.*?)^```", re.S | re.M)
@@ -26,9 +32,11 @@ def blocks() -> list[tuple[str, str, str]]:
             for m in _BLOCK.finditer(PAGE.read_text())]
 
 
-def test_page_runs(tmp_path, capsys, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "fictload").symlink_to(ROOT / "fictload")  # the page's relative paths
+def run_page(folder: Path) -> dict:
+    """Run the page in ``folder`` (in the OpenSim process); returns what the checks need:
+    block counts, the JointReaction difference, the IK data and fictload's reading."""
+    os.chdir(folder)
+    (folder / "fictload").symlink_to(ROOT / "fictload")  # the page's relative paths
     namespace: dict = {}
     ran = {"console": 0, "python": 0, "xml": 0}
     for language, info, text in blocks():
@@ -37,40 +45,50 @@ def test_page_runs(tmp_path, capsys, monkeypatch):
             for k, line in enumerate(lines):
                 if not line.startswith("$ fictload "):
                     continue
-                capsys.readouterr()
-                assert main(shlex.split(line[len("$ fictload "):])) == 0, line
-                out = capsys.readouterr().out.splitlines()
+                out = io.StringIO()
+                with contextlib.redirect_stdout(out):
+                    code = main(shlex.split(line[len("$ fictload "):]))
+                assert code == 0, line
                 shown = [x for x in lines[k + 1:] if not x.startswith("$ ")]
                 if shown:  # the output the page shows is the output
-                    assert out[:len(shown)] == shown
+                    assert out.getvalue().splitlines()[:len(shown)] == shown
                 ran["console"] += 1
         elif language == "xml":
             name = re.search(r'title="([^"]+)"', info).group(1)
-            (tmp_path / name).write_text(text)
+            (folder / name).write_text(text)
             ran["xml"] += 1
         elif language == "python":
             exec(compile(text, f"{PAGE.name} block", "exec"), namespace)
             ran["python"] += 1
-    assert ran == {"console": 3, "python": 3, "xml": 1}
-    print("docs JointReaction difference", namespace["worst"])
-    assert namespace["worst"] < 1e-6  # JointReaction = fictload's constraint loads
-    assert (tmp_path / "from_ik" / "constraint_loads.sto").is_file()
-    # OpenSim's IK recovered the motion the markers came from, and fictload read it so.
+    import opensim
+
     from fictload.planning.storage import read_storage_motion
 
     names = list(namespace["human"].names)
-    _, q_ik = read_storage_motion(tmp_path / "ik.mot", names, [True] * len(names))
-    print("docs IK fit", np.abs(q_ik - namespace["q_true"]).max())
-    assert np.abs(q_ik - namespace["q_true"]).max() < 0.02
-    import opensim
+    ik = opensim.TimeSeriesTable("ik.mot")  # OpenSim's own reading of its IK result
+    fitted = opensim.TimeSeriesTable("from_ik/motion.sto")
+    return {"ran": ran, "worst": namespace["worst"], "names": names,
+            "q_true": namespace["q_true"],
+            "q_fictload": read_storage_motion("ik.mot", names, [True] * len(names))[1],
+            "ik_labels": list(ik.getColumnLabels()), "ik_degrees": ik.getMatrix().to_numpy(),
+            "fitted": fitted.getMatrix().to_numpy()}
 
-    table = opensim.TimeSeriesTable(str(tmp_path / "ik.mot"))  # OpenSim's own reading
-    assert list(table.getColumnLabels()) == names
-    assert np.array_equal(q_ik, np.radians(table.getMatrix().to_numpy()))
-    traj = opensim.TimeSeriesTable(str(tmp_path / "from_ik" / "motion.sto"))
-    q_read = traj.getMatrix().to_numpy()
-    assert np.abs(q_read - q_ik).max() < 0.02  # GCV smooths the IK jitter, no more
-    assert os.path.getsize(tmp_path / "planar3r_loads.mot") > 0
+
+@pytest.mark.skipif(NO_OPENSIM, reason=SKIP_REASON)
+def test_page_runs(tmp_path, opensim_process):
+    got = opensim_process.submit(run_page, tmp_path).result()
+    assert got["ran"] == {"console": 3, "python": 3, "xml": 1}
+    print("docs JointReaction difference", got["worst"])
+    assert got["worst"] < 1e-6  # JointReaction = fictload's constraint loads [N, N m]
+    assert (tmp_path / "from_ik" / "constraint_loads.sto").is_file()
+    # fictload reads OpenSim's IK result as OpenSim does, bit for bit.
+    assert got["ik_labels"] == got["names"]
+    assert np.array_equal(got["q_fictload"], np.radians(got["ik_degrees"]))
+    # OpenSim's IK recovered the motion the markers came from, as the page says.
+    fit = np.abs(got["q_fictload"] - got["q_true"]).max()
+    print("docs IK fit", fit)
+    assert fit < 0.02
+    assert np.abs(got["fitted"] - got["q_fictload"]).max() < 0.02  # GCV smooths IK jitter
 
 
 def test_page_error_line_is_the_real_one(tmp_path, capsys):

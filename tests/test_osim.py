@@ -8,6 +8,8 @@ massless DH rows (human21) carry 1e-10 kg placeholders (:mod:`fictload.osim.mode
 is why they agree to ~1e-10 and not to the last digit.
 
 Skipped with their reason when OpenSim is not installed (``pip install fictload[opensim]``).
+OpenSim runs in a separate process (``opensim_process``): its wheel bundles a CasADi that
+clashes with the ``casadi`` package the IPOPT tests import.
 """
 
 from __future__ import annotations
@@ -21,7 +23,18 @@ import numpy as np
 import pytest
 import yaml
 from helpers import ROOT, valid_table_dict, write_table
-from osim_oracle import Reaction, joint_reactions
+from osim_oracle import (
+    NO_OPENSIM,
+    SKIP_REASON,
+    Reaction,
+    joint_reactions,
+    model_summary,
+    offset_rotations,
+    opensim_pool,
+    read_table,
+    visual_frames,
+    write_mot,
+)
 
 from fictload.cli import main
 from fictload.mechanics.constraints import COMPONENT_INDEX, ConstraintLoadSolver, JointLoads
@@ -33,8 +46,8 @@ from fictload.planning.recorded import read_loads
 from fictload.planning.task import load_task, task_models
 from fictload.robot.loading import load_models
 
-osim = pytest.importorskip("opensim", reason="OpenSim is not installed (pip install "
-                                             "fictload[opensim]); the OpenSim oracle needs it")
+pytestmark = pytest.mark.skipif(NO_OPENSIM, reason=SKIP_REASON)
+opensim_process = pytest.fixture(scope="module")(opensim_pool)
 
 TOLERANCE = 1e-6
 UR5 = "example-robot-data:ur_description/urdf/ur5_robot.urdf"
@@ -57,8 +70,8 @@ class Case:
     theirs: dict[str, Reaction]
 
 
-def run_case(tmp: Path, source: str, requests: list[str], motion, loads_yaml: Path | None,
-             samples: int = 21, duration: float = 2.0) -> Case:
+def run_case(pool, tmp: Path, source: str, requests: list[str], motion,
+             loads_yaml: Path | None, samples: int = 21, duration: float = 2.0) -> Case:
     """``source``: a model, or a task (its model and loads); ``loads_yaml``: loads for a
     model."""
     is_task = source in bundled_tasks()
@@ -77,8 +90,8 @@ def run_case(tmp: Path, source: str, requests: list[str], motion, loads_yaml: Pa
     ours = ConstraintLoadSolver(extended, loads).solve(embed(extended, q), embed(extended, qd),
                                                        embed(extended, qdd))
     real = [extended.names[i] for i in extended.real_indices]
-    theirs = joint_reactions(done.model, times, q, qd, qdd, real, list(ours), tmp,
-                             None if done.loads is None else done.loads[0])
+    theirs = pool.submit(joint_reactions, done.model, times, q, qd, qdd, real, list(ours),
+                         tmp, None if done.loads is None else done.loads[0]).result()
     return Case(ours, theirs)
 
 
@@ -113,36 +126,30 @@ def local_load(tmp: Path) -> Path:
 
 
 @pytest.fixture(scope="module")
-def planar3r_child(tmp_path_factory) -> Case:
+def planar3r_child(tmp_path_factory, opensim_process) -> Case:
     tmp = tmp_path_factory.mktemp("osim_3r")
-    return run_case(tmp, "planar3r_pull_1N_fict",
+    return run_case(opensim_process, tmp, "planar3r_pull_1N_fict",
                     ["j2:fx,fy,fz,mx,my", "j3:fx,fy,mx,my"], planned_3r_motion(),
                     None, samples=41)
 
 
-def test_export_loads_in_opensim(tmp_path):
+def test_export_loads_in_opensim(tmp_path, opensim_process):
     """The bundled 3R, human21 and a UR5 load and initSystem() in OpenSim, with the
     coordinates, limits, masses and gravity of fictload's model."""
     for source in ("planar3r", "human21", UR5):
         out = tmp_path / f"{source.split('/')[-1]}.osim"
         assert main(["export-osim", source, "-o", str(out)]) == 0
-        model = osim.Model(str(out))
-        model.initSystem()
+        summary = opensim_process.submit(model_summary, out).result()
         _, original = load_models(bundled_models().get(source, source))
-        real = list(original.names)
-        coordinates = model.getCoordinateSet()
-        assert [coordinates.get(i).getName() for i in range(coordinates.getSize())] == real
-        for i, name in enumerate(real):
-            c = coordinates.get(name)
-            assert (c.getRangeMin(), c.getRangeMax()) == (original.lower[i], original.upper[i])
-        mass = sum(model.getBodySet().get(i).getMass()
-                   for i in range(model.getBodySet().getSize()))
-        assert mass == pytest.approx(sum(i.mass for i in original.model.inertias), abs=1e-8)
-        g = model.getGravity()
-        assert [g.get(i) for i in range(3)] == list(original.model.gravity.linear)
+        assert summary["coordinates"] == [
+            (name, original.lower[i], original.upper[i]) for i, name in enumerate(original.names)]
+        placeholders = out.read_text().count("massless in the model")
+        assert summary["mass"] == pytest.approx(
+            sum(i.mass for i in original.model.inertias) + 1e-10 * placeholders, abs=1e-12)
+        assert summary["gravity"] == list(original.model.gravity.linear)
 
 
-def test_export_of_models_with_fictitious_joints(tmp_path):
+def test_export_of_models_with_fictitious_joints(tmp_path, opensim_process):
     """URDFs with fictitious joints (add-fictitious, dh2urdf -f) and an extended table
     export without them (welds, or the table it came from) and initSystem() in OpenSim."""
     urdf_f, dh_f, extended = (tmp_path / n for n in ("ur5_f.urdf", "p3f.urdf", "p3.yaml"))
@@ -152,9 +159,8 @@ def test_export_of_models_with_fictitious_joints(tmp_path):
     for source, coordinates in ((urdf_f, 6), (dh_f, 3), (extended, 3)):
         out = source.with_suffix(".osim")
         assert main(["export-osim", str(source), "-o", str(out)]) == 0
-        model = osim.Model(str(out))
-        model.initSystem()
-        assert model.getCoordinateSet().getSize() == coordinates
+        summary = opensim_process.submit(model_summary, out).result()
+        assert len(summary["coordinates"]) == coordinates
 
 
 def test_3r_planned_child_frame(planar3r_child):
@@ -182,26 +188,27 @@ def test_oracle_fails_on_flipped_sign_or_frame(planar3r_child):
 
 
 @pytest.mark.parametrize("convention", ["modified", "standard"])
-def test_prismatic_joint_with_local_load(tmp_path, convention):
+def test_prismatic_joint_with_local_load(tmp_path, convention, opensim_process):
     """A revolute and a prismatic joint (SliderJoint), both DH conventions, both sides,
     with a link-fixed load."""
     table = arm_table(tmp_path, convention)
     for requests in (["shoulder:fx,fy,fz,mx,my", "elbow:fx,fy,mx,my,mz"],
                      ["shoulder:fx,fy,fz,mx,my:parent", "elbow:fx,fy,mx,my,mz:parent"]):
-        case = run_case(tmp_path, str(table), requests, None, local_load(tmp_path))
+        case = run_case(opensim_process, tmp_path, str(table), requests, None,
+                        local_load(tmp_path))
         for joint, ours in case.ours.items():
             assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, (requests, joint)
 
 
-def test_3r_planned_parent_frame(tmp_path):
-    case = run_case(tmp_path, "planar3r_pull_1N_fict",
+def test_3r_planned_parent_frame(tmp_path, opensim_process):
+    case = run_case(opensim_process, tmp_path, "planar3r_pull_1N_fict",
                     ["j2:fx,fy,fz,mx,my:parent", "j3:fx,fy,fz,mx,my:parent"],
                     planned_3r_motion(), None, samples=41)
     for joint, ours in case.ours.items():
         assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
 
 
-def test_human21_elbow_and_shoulder_with_task_loads(tmp_path):
+def test_human21_elbow_and_shoulder_with_task_loads(tmp_path, opensim_process):
     """The human model (21 joints) along a smooth motion with the lever-pull task's loads:
     the elbow in the child frame, the shoulder in the parent frame."""
     task = load_task(bundled_tasks()["human_lever_pull"])
@@ -210,59 +217,51 @@ def test_human21_elbow_and_shoulder_with_task_loads(tmp_path):
         {"link": ld.frame, "point": list(ld.point), "force": list(ld.force),
          "moment": list(ld.moment), "frame": ld.expressed_in} for ld in task.loads]}))
     assert task_models(task)[1].names == load_models(bundled_models()["human21"])[1].names
-    case = run_case(tmp_path, "human21", ["elbow_flex", "shoulder_abd:fx,fy,fz,mx,my:parent"],
-                    None, loads)
+    case = run_case(opensim_process, tmp_path, "human21",
+                    ["elbow_flex", "shoulder_abd:fx,fy,fz,mx,my:parent"], None, loads)
     for joint, ours in case.ours.items():
         assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
 
 
-def test_ur5_urdf(tmp_path):
+def test_ur5_urdf(tmp_path, opensim_process):
     """An example-robot-data URDF (UR5): elbow child side, wrist 2 parent side."""
-    case = run_case(tmp_path, UR5, ["elbow_joint", "wrist_2_joint:fx,fy,fz,mx,my:parent"],
-                    None, None)
+    case = run_case(opensim_process, tmp_path, UR5,
+                    ["elbow_joint", "wrist_2_joint:fx,fy,fz,mx,my:parent"], None, None)
     for joint, ours in case.ours.items():
         assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
 
 
-def test_opensim_mot_drives_fictload_loads(tmp_path, capsys):
+def test_opensim_mot_drives_fictload_loads(tmp_path, opensim_process):
     """A .mot written by OpenSim's own API (inDegrees=yes) gives the same loads as the same
     motion in a CSV, and the .sto outputs load in opensim.TimeSeriesTable, every digit."""
     _, original = load_models(bundled_models()["human21"])
     times = np.linspace(0.0, 1.0, 26)
     q = regular_sine_motion(original, 1.0)[0](times)[0]
-    table = osim.TimeSeriesTable()
-    table.setColumnLabels(list(original.names))
-    for t, row in zip(times, np.degrees(q), strict=True):
-        table.appendRow(float(t), osim.RowVector(row.tolist()))
-    table.addTableMetaDataString("inDegrees", "yes")
     mot = tmp_path / "ik.mot"
-    osim.STOFileAdapter.write(table, str(mot))
+    opensim_process.submit(write_mot, mot, list(original.names), times, np.degrees(q)).result()
     csv = tmp_path / "motion.csv"
     csv.write_text("t," + ",".join(original.names) + "\n" + "\n".join(
         ",".join(repr(float(v)) for v in (t, *row)) for t, row in zip(times, q, strict=True)))
     for source, out in ((mot, "from_mot"), (csv, "from_csv")):
         assert main(["loads", "human21", "--motion", str(source), "-f", "elbow_flex",
                      "--smoothing", "1e-8", "--no-plots", "-o", str(tmp_path / out)]) == 0
-    a = osim.TimeSeriesTable(str(tmp_path / "from_mot" / "constraint_loads.sto"))
-    b = osim.TimeSeriesTable(str(tmp_path / "from_csv" / "constraint_loads.sto"))
-    labels = list(a.getColumnLabels())
-    assert "elbow_flex:fx" in labels and labels == list(b.getColumnLabels())
-    A, B = a.getMatrix().to_numpy(), b.getMatrix().to_numpy()
+    labels, _, A, _ = opensim_process.submit(
+        read_table, tmp_path / "from_mot" / "constraint_loads.sto").result()
+    labels_b, _, B, _ = opensim_process.submit(
+        read_table, tmp_path / "from_csv" / "constraint_loads.sto").result()
+    assert "elbow_flex:fx" in labels and labels == labels_b
     assert np.abs(A - B).max() <= 1e-9 * np.abs(B).max()  # degrees there and back
     csv_out = np.genfromtxt(tmp_path / "from_mot" / "constraint_loads.csv", delimiter=",",
                             names=True)
     np.testing.assert_allclose(A[:, labels.index("elbow_flex:fx")], csv_out["elbow_flexfx"],
                                rtol=1e-9, atol=1e-9)
-    motion = osim.TimeSeriesTable(str(tmp_path / "from_mot" / "motion.sto"))
-    assert list(motion.getColumnLabels()) == list(original.names)
-    assert np.array_equal(np.array(motion.getIndependentColumn()), times)
+    labels, t, _, _ = opensim_process.submit(
+        read_table, tmp_path / "from_mot" / "motion.sto").result()
+    assert labels == list(original.names)
+    assert np.array_equal(t, times)
 
 
-def _matrix(rotation) -> np.ndarray:
-    return np.array([[rotation.get(i, j) for j in range(3)] for i in range(3)])
-
-
-def test_orientation_angles_are_opensims(tmp_path):
+def test_orientation_angles_are_opensims(opensim_process):
     """body_fixed_xyz gives the angles OpenSim turns back into the same rotation, also at
     gimbal lock."""
     from scipy.spatial.transform import Rotation
@@ -272,19 +271,18 @@ def test_orientation_angles_are_opensims(tmp_path):
     rotations = list(Rotation.random(20, random_state=1).as_matrix())
     rotations += [Rotation.from_euler("XYZ", [0.3, s * np.pi / 2, 0.7]).as_matrix()
                   for s in (1, -1)]
-    for R in rotations:
-        angles = osim.Vec3(*body_fixed_xyz(R))
-        frame = osim.PhysicalOffsetFrame()
-        frame.set_orientation(angles)
-        frame.finalizeFromProperties()  # the offset transform is made from the property
-        transform = frame.getOffsetTransform()
-        np.testing.assert_allclose(_matrix(transform.R()), R, rtol=0, atol=1e-12)
+    back = opensim_process.submit(offset_rotations,
+                                  [body_fixed_xyz(R) for R in rotations]).result()
+    for R, R_osim in zip(rotations, back, strict=True):
+        np.testing.assert_allclose(R_osim, R, rtol=0, atol=1e-12)
 
 
-def test_visuals_sit_where_the_urdf_puts_them(tmp_path):
+def test_visuals_sit_where_the_urdf_puts_them(tmp_path, opensim_process):
     """Every exported visual frame of the UR5 (its STL collision meshes) and of the 3R
     (cylinders, spheres) is, at random joint values, where Pinocchio's link frame times the
     URDF origin puts it; an OpenSim cylinder's axis (y) is the URDF cylinder's (z)."""
+    import io
+
     import pinocchio as pin
     import yourdfpy
 
@@ -293,15 +291,12 @@ def test_visuals_sit_where_the_urdf_puts_them(tmp_path):
         out = tmp_path / "visuals.osim"
         assert main(["export-osim", source, "-o", str(out)]) == 0
         _, robot = load_models(bundled_models().get(source, source))
-        urdf = yourdfpy.URDF.load(__import__("io").BytesIO(robot.urdf.encode()),
-                                  build_scene_graph=False, load_meshes=False)
-        model = osim.Model(str(out))
-        state = model.initSystem()
-        data = robot.model.createData()
+        urdf = yourdfpy.URDF.load(io.BytesIO(robot.urdf.encode()), build_scene_graph=False,
+                                  load_meshes=False)
         q = rng.uniform(np.maximum(robot.lower, -3), np.minimum(robot.upper, 3))
-        for name, value in zip(robot.names, q, strict=True):
-            model.getCoordinateSet().get(name).setValue(state, float(value), False)
-        model.realizePosition(state)
+        frames = opensim_process.submit(visual_frames, out,
+                                        dict(zip(robot.names, q, strict=True))).result()
+        data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, q)
         checked = 0
         for link in urdf.robot.links:
@@ -310,37 +305,31 @@ def test_visuals_sit_where_the_urdf_puts_them(tmp_path):
                 elements = [c for c in link.collisions if c.geometry.mesh is not None]
             for k, element in enumerate(elements):
                 path = f"/bodyset/{link.name}/{link.name}_visual_{k}"
-                if not model.hasComponent(path):
-                    continue
-                frame = osim.PhysicalOffsetFrame.safeDownCast(model.getComponent(path))
-                X = frame.getTransformInGround(state)
+                R, p, kind = frames.pop(path)
                 origin = np.eye(4) if element.origin is None else element.origin
                 expected = data.oMf[robot.model.getFrameId(link.name)].homogeneous @ origin
-                R = _matrix(X.R())
-                if element.geometry.cylinder is not None:
+                if kind == "Cylinder":
                     np.testing.assert_allclose(R[:, 1], expected[:3, 2], atol=1e-12)
                 else:
                     np.testing.assert_allclose(R, expected[:3, :3], atol=1e-12)
-                p = X.p()
-                np.testing.assert_allclose([p.get(i) for i in range(3)], expected[:3, 3],
-                                           atol=1e-12)
+                np.testing.assert_allclose(p, expected[:3, 3], atol=1e-12)
                 checked += 1
-        assert checked >= (6 if source == UR5 else 3)
+        assert not frames  # every exported visual was checked
+        assert checked >= (7 if source == UR5 else 3)
 
 
-def test_plan_writes_storage_files_opensim_reads(tmp_path):
+def test_plan_writes_storage_files_opensim_reads(tmp_path, opensim_process):
     """fictload plan's motion.sto and constraint_loads.sto: OpenSim's TimeSeriesTable
     reads them, with the joints' names and every digit (the CSVs carry 10)."""
     out = tmp_path / "plan"
     assert main(["plan", "planar3r_pull_1N_fict", "--no-plots", "-q", "-o", str(out)]) == 0
-    loads = osim.TimeSeriesTable(str(out / "constraint_loads.sto"))
+    labels, _, values, _ = opensim_process.submit(
+        read_table, out / "constraint_loads.sto").result()
     csv_text = (out / "constraint_loads.csv").read_text().splitlines()
     header = csv_text[0].split(",")
     table = np.array([line.split(",") for line in csv_text[1:]], dtype=float)
-    assert list(loads.getColumnLabels()) == header[1:]
-    values = loads.getMatrix().to_numpy()
+    assert labels == header[1:]
     np.testing.assert_allclose(values, table[:, 1:], rtol=1e-9, atol=1e-9)
-    motion = osim.TimeSeriesTable(str(out / "motion.sto"))
-    assert list(motion.getColumnLabels()) == ["j1", "j2", "j3"]
-    assert motion.getTableMetaDataAsString("inDegrees") == "no"
-    assert motion.getNumRows() == load_task(bundled_tasks()["planar3r_pull_1N_fict"]).samples
+    labels, times, _, meta = opensim_process.submit(read_table, out / "motion.sto").result()
+    assert labels == ["j1", "j2", "j3"] and meta == {"inDegrees": "no"}
+    assert len(times) == load_task(bundled_tasks()["planar3r_pull_1N_fict"]).samples
