@@ -17,7 +17,6 @@ from pathlib import Path
 
 from ..exceptions import UsageError
 from ..files import check_writable
-from ..mechanics.loads import ExternalLoad
 from .external_loads import write_external_loads
 from .model import OsimExport, write_osim
 
@@ -97,6 +96,6 @@ def export_osim(source: str | os.PathLike, output: str | os.PathLike, *, task: b
     written = None
     if loads_path is not None:
         span = (0.0, duration if duration is not None else LOADS_SPAN)
-        written = write_external_loads(tuple[ExternalLoad, ...](loads), export.bodies,
-                                       loads_path, span, source=str(path))
+        written = write_external_loads(tuple(loads), export.bodies, loads_path, span,
+                                       source=str(path))
     return ExportedFiles(output, export, written)
