@@ -74,6 +74,7 @@ def run_page(folder: Path) -> dict:
             "fitted": fitted.getMatrix().to_numpy()}
 
 
+@pytest.mark.slow  # 8-12 s here: two fictload loads runs, AnalyzeTool, OpenSim's IK
 @pytest.mark.skipif(NO_OPENSIM, reason=SKIP_REASON)
 def test_page_runs(tmp_path, opensim_process):
     got = opensim_process.submit(run_page, tmp_path).result()
