@@ -52,6 +52,7 @@ opensim_process = pytest.fixture(scope="module")(opensim_pool)
 TOLERANCE = 1e-6
 UR5 = "example-robot-data:ur_description/urdf/ur5_robot.urdf"
 MOTIONS = ROOT / "fictload" / "motions"
+PLAN_3R = MOTIONS / "planar3r_pull_1N_plan.json"
 
 
 def relative_error(ours: JointLoads, reaction: Reaction) -> float:
@@ -95,10 +96,14 @@ def run_case(pool, tmp: Path, source: str, requests: list[str], motion,
     return Case(ours, theirs)
 
 
-def planned_3r_motion():
-    """The bundled planned motion of the paper's 3R pull (a B-spline of ``fictload plan``)."""
-    plan = json.loads((MOTIONS / "planar3r_pull_1N_plan.json").read_text())
+def planned_motion(path: Path, real: list[str] | None = None):
+    """A planned motion (the B-spline of ``fictload plan``) stored as JSON: ``joints``,
+    ``degree``, ``control_points``, ``duration`` and ``values``; only the ``real`` joints'
+    columns (default: all)."""
+    plan = json.loads(path.read_text())
     P = np.array(plan["values"])
+    if real is not None:
+        P = P[:, [plan["joints"].index(j) for j in real]]
     basis = BSplineBasis(degree=plan["degree"], n_control=plan["control_points"],
                          duration=plan["duration"])
 
@@ -129,7 +134,7 @@ def local_load(tmp: Path) -> Path:
 def planar3r_child(tmp_path_factory, opensim_process) -> Case:
     tmp = tmp_path_factory.mktemp("osim_3r")
     return run_case(opensim_process, tmp, "planar3r_pull_1N_fict",
-                    ["j2:fx,fy,fz,mx,my", "j3:fx,fy,mx,my"], planned_3r_motion(),
+                    ["j2:fx,fy,fz,mx,my", "j3:fx,fy,mx,my"], planned_motion(PLAN_3R),
                     None, samples=41)
 
 
@@ -203,22 +208,34 @@ def test_prismatic_joint_with_local_load(tmp_path, convention, opensim_process):
 def test_3r_planned_parent_frame(tmp_path, opensim_process):
     case = run_case(opensim_process, tmp_path, "planar3r_pull_1N_fict",
                     ["j2:fx,fy,fz,mx,my:parent", "j3:fx,fy,fz,mx,my:parent"],
-                    planned_3r_motion(), None, samples=41)
+                    planned_motion(PLAN_3R), None, samples=41)
     for joint, ours in case.ours.items():
         assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
 
 
-def test_human21_elbow_and_shoulder_with_task_loads(tmp_path, opensim_process):
-    """The human model (21 joints) along a smooth motion with the lever-pull task's loads:
-    the elbow in the child frame, the shoulder in the parent frame."""
+def test_human21_planned_elbow_and_shoulder_with_task_loads(tmp_path, opensim_process):
+    """The human model (21 joints) along a planned lever pull (tests/data: fictload plan's
+    last iterate, feasible, not optimal) with the task's loads: the elbow in the child
+    frame, the shoulder in the parent frame."""
     task = load_task(bundled_tasks()["human_lever_pull"])
     loads = tmp_path / "loads.yaml"
     loads.write_text(yaml.safe_dump({"loads": [
         {"link": ld.frame, "point": list(ld.point), "force": list(ld.force),
          "moment": list(ld.moment), "frame": ld.expressed_in} for ld in task.loads]}))
-    assert task_models(task)[1].names == load_models(bundled_models()["human21"])[1].names
+    real = list(task_models(task)[1].names)
+    assert real == list(load_models(bundled_models()["human21"])[1].names)
+    motion = planned_motion(ROOT / "tests" / "data" / "human_lever_pull_plan.json", real)
     case = run_case(opensim_process, tmp_path, "human21",
-                    ["elbow_flex", "shoulder_abd:fx,fy,fz,mx,my:parent"], None, loads)
+                    ["elbow_flex", "shoulder_abd:fx,fy,fz,mx,my:parent"], motion, loads,
+                    samples=41, duration=task.duration)
+    for joint, ours in case.ours.items():
+        assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
+
+
+def test_human21_sine_motion(tmp_path, opensim_process):
+    """The human model along a smooth motion over its whole joint ranges (no loads)."""
+    case = run_case(opensim_process, tmp_path, "human21",
+                    ["wrist_flex", "spine2_rot:fx,fy,fz,mx,my:parent"], None, None)
     for joint, ours in case.ours.items():
         assert relative_error(ours, case.theirs[joint]) <= TOLERANCE, joint
 
