@@ -350,3 +350,14 @@ def test_plan_writes_storage_files_opensim_reads(tmp_path, opensim_process):
     labels, times, _, meta = opensim_process.submit(read_table, out / "motion.sto").result()
     assert labels == ["j1", "j2", "j3"] and meta == {"inDegrees": "no"}
     assert len(times) == load_task(bundled_tasks()["planar3r_pull_1N_fict"]).samples
+
+
+def test_oracle_fails_on_a_wrong_exported_frame(tmp_path, opensim_process, monkeypatch):
+    """A frame bug in the export is caught too: joint frames that ignore the URDF axis
+    (UR5: most axes are not z) make OpenSim's loads disagree."""
+    import fictload.osim.model as osim_model
+
+    monkeypatch.setattr(osim_model, "axis_alignment", lambda axis: np.eye(3))
+    case = run_case(opensim_process, tmp_path, UR5, ["shoulder_lift_joint"], None, None)
+    ours = case.ours["shoulder_lift_joint"]
+    assert relative_error(ours, case.theirs["shoulder_lift_joint"]) > 0.01
