@@ -44,9 +44,18 @@ def opensim_pool():
     ``opensim_process.submit(function, *args).result()``."""
     if NO_OPENSIM:
         pytest.skip(SKIP_REASON)
-    with ProcessPoolExecutor(max_workers=1,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn"),
+                             initializer=_quiet_opensim) as pool:
         yield pool
+
+
+def _quiet_opensim() -> None:
+    """No ``opensim.log`` in the working folder (OpenSim's default file sink), and only
+    its warnings on the console."""
+    import opensim
+
+    opensim.Logger.removeFileSink()
+    opensim.Logger.setLevelString("warn")
 
 
 @dataclass(frozen=True)
