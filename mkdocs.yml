@@ -76,6 +76,7 @@ nav:
       - Planning and verdicts: planning.md
       - Solvers: solvers.md
       - 3-D view: view.md
+      - OpenSim bridge: opensim.md
       - Bundled models: models.md
       - The human model: human.md
       - Reproducing the paper: paper.md
