@@ -3,6 +3,12 @@
 The public API, in the order of the data flow (every name below is importable from
 ``fictload`` itself; submodules are imported on first use, so ``import fictload`` is cheap):
 
+Names and files
+    resolve_model, resolve_task, bundled_models, bundled_tasks
+        A model or task as a path: a file, a bundled name (``planar3r``,
+        ``planar3r_pull_1N_fict``) or ``example-robot-data:<path>``; every function that
+        takes a model or task file takes these too.
+
 Robot models (DH table -> fictitious extension -> URDF -> Pinocchio)
     DHJoint, DHTable, load_table, save_table, table_from_dict
         DH tables (standard or modified convention) and their YAML/JSON files.
@@ -44,13 +50,14 @@ Applications
 
 Errors
     FictloadError (``source`` and ``field`` say which file and field) and its subclasses
-    FileError, TableError, ExtensionError, ConversionError, ModelError, TaskError,
-    SolverError, UsageError, SweepError.
+    FileError (MissingFileError), TableError, ExtensionError, ConversionError, ModelError,
+    TaskError, SolverError, UsageError, SweepError, MissingExtraError (an optional part
+    used without its extra: the message names the ``pip install 'fictload[...]'``).
 
 Example::
 
     import fictload
-    result = fictload.plan("fictload/tasks/planar3r_pull_1N_fict.yaml")  # a path or a Task
+    result = fictload.plan("planar3r_pull_1N_fict")  # a bundled task's name, a file or a Task
     print(result.status, result.cost)
 """
 
@@ -62,6 +69,7 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _MODULES: dict[str, tuple[str, ...]] = {
+    "names": ("resolve_model", "resolve_task", "bundled_models", "bundled_tasks"),
     "robot.dh": ("DHJoint", "DHTable"),
     "robot.dh_io": ("load_table", "save_table", "table_from_dict"),
     "robot.fictitious": ("FictitiousRequest", "parse_request", "extend"),
@@ -91,6 +99,7 @@ _MODULES: dict[str, tuple[str, ...]] = {
     "exceptions": (
         "FictloadError", "FileError", "TableError", "ExtensionError", "ConversionError",
         "ModelError", "TaskError", "SolverError", "UsageError", "SweepError",
+        "MissingFileError", "MissingExtraError",
     ),
 }
 _EXPORTS = {name: module for module, names in _MODULES.items() for name in names}
@@ -111,6 +120,8 @@ __all__ = [
     "InverseDynamics",
     "JointLoads",
     "JointTerms",
+    "MissingExtraError",
+    "MissingFileError",
     "ModelError",
     "MotionLoads",
     "NLPProblem",
@@ -128,7 +139,9 @@ __all__ = [
     "Verifier",
     "__version__",
     "add_fictitious_file",
+    "bundled_models",
     "bundled_table",
+    "bundled_tasks",
     "embed",
     "expand_cases",
     "extend",
@@ -147,6 +160,8 @@ __all__ = [
     "read_loads",
     "read_motion",
     "regular_sine_motion",
+    "resolve_model",
+    "resolve_task",
     "run_sweep",
     "save_table",
     "show_view",
@@ -183,6 +198,8 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
         ExtensionError,
         FictloadError,
         FileError,
+        MissingExtraError,
+        MissingFileError,
         ModelError,
         SolverError,
         SweepError,
@@ -197,6 +214,7 @@ if TYPE_CHECKING:  # pragma: no cover - static analysers see the eager imports
     from .mechanics.verify import Check, Verifier, embed, regular_sine_motion, sine_motion
     from .models.bundled import bundled_table, model_path, planar_chain
     from .models.human import human_table
+    from .names import bundled_models, bundled_tasks, resolve_model, resolve_task
     from .planning.bspline import BSplineBasis
     from .planning.outputs import write_outputs
     from .planning.planner import PlanResult, plan

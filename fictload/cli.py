@@ -20,7 +20,9 @@ from typing import Any
 
 from . import __version__
 from .exceptions import FictloadError, UsageError
+from .extras import require_extra
 from .files import check_writable, read_structured_file, write_text_atomic
+from .names import EXAMPLE_ROBOT_DATA, bundled_models, bundled_tasks, resolve_model, resolve_task
 from .robot.dh import DHTable
 from .robot.dh_io import dump_table, load_table
 from .robot.fictitious import FictitiousRequest, extend, parse_request
@@ -39,15 +41,11 @@ def _requests(values: Sequence[str] | None) -> list[FictitiousRequest]:
 
 def _model_path(text: str) -> Path:
     """A model argument: a file, a bundled model's name or example-robot-data:<path>."""
-    from .models.bundled import resolve_model
-
     return resolve_model(text)
 
 
 def _task_path(text: str) -> Path:
     """A task argument: a file or a bundled task's name."""
-    from .models.bundled import resolve_task
-
     return resolve_task(text)
 
 
@@ -85,10 +83,7 @@ def cmd_extend(args: argparse.Namespace) -> int:
     if args.output:
         check_writable(args.output)
     table = _table(args)
-    requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("extend needs at least one --fictitious JOINT[:components[:side]]")
-    extended = extend(table, requests)
+    extended = extend(table, _requests(args.fictitious))
     if args.output:
         out = Path(args.output)
         write_atomic(out, dump_table(extended, "json" if out.suffix == ".json" else "yaml"))
@@ -122,12 +117,10 @@ def _progress(args: argparse.Namespace):
 
 def _verify_kind(text: str) -> tuple[str, Path]:
     """("model" or "task", path) of verify's argument, decided by content, not by hope."""
-    if text.startswith("example-robot-data:"):
+    if text.startswith(EXAMPLE_ROBOT_DATA):
         return "model", _model_path(text)
     path = Path(text)
     if not path.exists():
-        from .models.bundled import bundled_models, bundled_tasks
-
         if text in bundled_models():
             return "model", bundled_models()[text]
         if text in bundled_tasks():
@@ -214,6 +207,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .planning.task import load_task
 
     outdir = check_writable(args.output, folder=True)  # before minutes of work
+    if args.view:
+        require_extra("view", "fictload plan --view")
     task = load_task(_task_path(args.task))
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
@@ -245,8 +240,6 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
     from .robot.urdf_fictitious import add_fictitious_file
 
     requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("add-fictitious needs at least one --fictitious JOINT[:components[:side]]")
     check_writable(args.output)
     add_fictitious_file(_model_path(args.urdf), requests, args.output,
                         lock=tuple(args.lock or ()), keep=tuple(args.keep) if args.keep else None)
@@ -362,6 +355,14 @@ def sample_count(text: str) -> int:
     return value
 
 
+def _required(parser: argparse.ArgumentParser) -> Any:
+    """The parser's "required options" group: argparse lists every option as optional."""
+    for group in parser._action_groups:
+        if group.title == "required options":
+            return group
+    return parser.add_argument_group("required options")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but usage errors are one line like every other fictload error."""
 
@@ -377,6 +378,9 @@ def _add_model_args(parser: argparse.ArgumentParser) -> None:
 
 
 DEFAULT_SAMPLES = 41  # time samples of verify's test motion on a model
+
+FICT_UNLESS = ("required unless the model already records fictitious joints (a URDF written "
+               "by add-fictitious or dh2urdf -f, or a table written by extend)")
 
 FICT_HELP = ("fictitious joints at JOINT: JOINT[:c1,c2,...[:parent|child]] with components "
              "from fx fy fz mx my mz (default: the five constraint components, child side); "
@@ -406,7 +410,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     ext = sub.add_parser("extend", help="insert fictitious joints into a DH table")
     _add_model_args(ext)
-    ext.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    _required(ext).add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                                required=True, help=FICT_HELP)
     ext.add_argument("-o", "--output", help="write the extended table here (YAML or .json); "
                                             "without it, print it")
     ext.set_defaults(func=cmd_extend)
@@ -414,24 +419,28 @@ def build_parser() -> argparse.ArgumentParser:
     conv = sub.add_parser("dh2urdf", help="convert a DH table to URDF")
     _add_model_args(conv)
     conv.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
-    conv.add_argument("-o", "--output", required=True, help="URDF file to write")
+    _required(conv).add_argument("-o", "--output", required=True, help="URDF file to write")
     conv.set_defaults(func=cmd_dh2urdf)
 
     add = sub.add_parser("add-fictitious", help="insert fictitious joints into any URDF")
     add.add_argument("urdf", help="input URDF, or example-robot-data:<path>")
-    add.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    required = _required(add)
+    required.add_argument("--fictitious", "-f", action="append", metavar="SPEC", required=True,
+                          help=FICT_HELP)
+    required.add_argument("-o", "--output", required=True, help="URDF file to write (self-"
+                          "contained: it records its fictitious joints)")
     add.add_argument("--lock", action="append", metavar="JOINT",
                      help="lock this joint at 0 (reduce the model); repeatable")
     add.add_argument("--keep", action="append", metavar="JOINT",
                      help="keep only these joints, lock all others at 0; repeatable")
-    add.add_argument("-o", "--output", required=True, help="URDF file to write")
     add.set_defaults(func=cmd_add_fictitious)
 
     ver = sub.add_parser("verify", help="check constraint loads against independent oracles")
     ver.add_argument("file", help="task file or name; or a model (DH table, URDF, bundled "
                                   "name, example-robot-data:<path>) with --fictitious unless "
                                   "it already has fictitious joints")
-    ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                     help=FICT_HELP + "; " + FICT_UNLESS)
     ver.add_argument("--result", metavar="OUTDIR", help="verify a planned result (fictload "
                                                         "plan's output folder)")
     ver.add_argument("--duration", type=positive_seconds, default=2.0,
@@ -447,7 +456,8 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog="exit codes: 0 optimal, 1 infeasible (phase-1 certificate), "
                                "2 bad input, 3 iteration_limit, 4 error")
     pl.add_argument("task", help="task file (YAML) or a bundled task's name (fictload tasks)")
-    pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    _required(pl).add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                               help="output folder")
     pl.add_argument("--solver", choices=("sqp", "slsqp", "ipopt"),
                     help="override the task's solver")
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
@@ -472,6 +482,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    require_extra("view", "fictload view")
     from .view import write_view
 
     outdir = Path(args.outdir)
@@ -496,15 +507,21 @@ def cmd_loads(args: argparse.Namespace) -> int:
     from .robot.loading import load_models
 
     requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("loads needs at least one --fictitious JOINT[:components[:side]]")
     out = Path(args.output)
     check_writable(out, folder=out.suffix.lower() != ".csv")
-    extended, original = load_models(_model_path(args.model), requests, gravity=args.gravity)
+    if args.view and out.suffix.lower() != ".csv":
+        require_extra("view", "fictload loads --view")
+    path = _model_path(args.model)
+    extended, original = load_models(path, requests, gravity=args.gravity)
+    if not extended.fictitious:
+        raise UsageError(f"{args.model}: no fictitious joints to measure the loads with; give "
+                         "--fictitious JOINT[:components[:side]] (or a URDF written by "
+                         "add-fictitious)")
     real = [extended.names[i] for i in extended.real_indices]
     recording = read_motion(args.motion, real)
     loads = read_loads(args.loads) if args.loads else ()
-    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing)
+    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing,
+                          strict=args.strict)
     print(f"motion: {len(recording.times)} samples over {result.duration:g} s from "
           f"{args.motion}; {result.profiles.method}")
     if out.suffix.lower() == ".csv":
@@ -531,10 +548,15 @@ def _add_loads_parser(sub) -> None:
     lo = sub.add_parser("loads", help="constraint loads along a recorded motion (CSV)")
     lo.add_argument("model", help="DH table, URDF, a bundled model's name, or "
                                   "example-robot-data:<path>")
-    lo.add_argument("--motion", required=True, metavar="CSV",
-                    help="t and one column per real joint (<joint> or q:<joint>) [rad or m]; "
-                         "optional qd:<joint>, qdd:<joint>")
-    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    required = _required(lo)
+    required.add_argument("--motion", required=True, metavar="CSV",
+                          help="t and one column per real joint (<joint> or q:<joint>) [rad or "
+                               "m]; optional qd:<joint>, qdd:<joint>")
+    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                    help=FICT_HELP + "; " + FICT_UNLESS)
+    lo.add_argument("--strict", action="store_true",
+                    help="a recorded value outside its joint's limits is an error (default: "
+                         "a warning naming the joint, time and value)")
     lo.add_argument("--loads", metavar="YAML",
                     help="external loads: a YAML file with 'loads:' as in a task file")
     lo.add_argument("--smoothing", type=float, metavar="LAMBDA",
@@ -543,9 +565,9 @@ def _add_loads_parser(sub) -> None:
                          "default: chosen by generalised cross-validation; 0 interpolates)")
     lo.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
                     help="gravity [m/s^2] (default: the table's; URDF: 0 0 -9.81)")
-    lo.add_argument("-o", "--output", required=True,
-                    help="a .csv file (torques, loads and their split at the recorded times) "
-                         "or an output folder like fictload plan's")
+    required.add_argument("-o", "--output", required=True,
+                          help="a .csv file (torques, loads and their split at the recorded "
+                               "times) or an output folder like fictload plan's")
     lo.add_argument("--no-plots", action="store_true", help="folder output: skip the figures")
     lo.add_argument("--view", action="store_true", help="folder output: also write view.html")
     lo.add_argument("--verify", action="store_true",

@@ -60,6 +60,36 @@ class FileError(FictloadError):
         self.reason = reason
 
 
+class MissingFileError(FileError):
+    """A model or task given by a name or path that is neither a file nor a bundled name.
+
+    Attributes:
+        source: What was given.
+        reason: What is wrong, with the nearest existing name or file if any.
+        bundled: The bundled name with the same file stem, when the path points at a
+            bundled file that is not there (``../models/planar3r.yaml`` -> ``planar3r``).
+    """
+
+    def __init__(self, source: str, reason: str, bundled: str | None = None) -> None:
+        super().__init__(source, reason)
+        self.bundled = bundled
+
+
+class MissingExtraError(FictloadError):
+    """An optional part of fictload is used without its extra installed.
+
+    Attributes:
+        extra: The extra to install (``view``, ``sweep``, ``bench``, ``opensim``).
+        module: The missing module.
+    """
+
+    def __init__(self, what: str, module: str, extra: str) -> None:
+        super().__init__(f"{what} needs {module}, which is not installed: "
+                         f"pip install 'fictload[{extra}]'")
+        self.extra = extra
+        self.module = module
+
+
 class TableError(FictloadError):
     """A DH table file or mapping is invalid.
 

@@ -1,8 +1,9 @@
 """The package's folders are its architecture: every import points down a layer, no cycles.
 
-Layers, bottom to top: base (exceptions, files) < solvers < robot < models < mechanics <
-planning < apps (cli, sweep, paper, view, ...). A module may import its own layer and the
-layers below it; the top-level ``fictload/__init__.py`` (the public API) may import anything.
+Layers, bottom to top: base (exceptions, extras, files, names) < solvers < robot < models <
+mechanics < planning < apps (cli, sweep, paper, view, ...). A module may import its own layer
+and the layers below it; the top-level ``fictload/__init__.py`` (the public API) may import
+anything.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from helpers import ROOT
 
 PACKAGE = ROOT / "fictload"
 ORDER = ["base", "solvers", "robot", "models", "mechanics", "planning", "apps"]
-BASE_MODULES = {"exceptions", "files"}
+BASE_MODULES = {"exceptions", "extras", "files", "names"}
 
 
 def layer_of(module: str) -> str:

@@ -3,23 +3,33 @@
 Bundled models (``planar3r``, ``human21``) and tasks (``planar3r_pull_1N``, ...) can be
 named instead of given as paths, from any folder, once fictload is installed:
 ``fictload show planar3r``, ``fictload plan planar3r_pull_1N -o out``, ``model: planar3r``
-in a task file. :func:`resolve_model` and :func:`resolve_task` turn such names into paths.
+in a task file. :func:`fictload.names.resolve_model` and :func:`~fictload.names.resolve_task`
+turn such names into paths (re-exported here).
 """
 
 from __future__ import annotations
 
-import os
+import re
 from pathlib import Path
 
 import numpy as np
 
-from ..exceptions import FileError, did_you_mean
+from ..files import parse_structured
+from ..names import (
+    MODELS_DIR,
+    TASKS_DIR,
+    bundled_models,
+    bundled_tasks,
+    resolve_model,
+    resolve_task,
+)
 from ..robot.dh import DHTable
 from ..robot.dh_io import load_table
 from ..robot.fictitious import FictitiousRequest
 
-MODELS_DIR = Path(__file__).parent
-TASKS_DIR = MODELS_DIR.parent / "tasks"
+__all__ = ["BUNDLED_URDFS", "MODELS_DIR", "PAPER_3R_FICTITIOUS", "TASKS_DIR", "bundled_models",
+           "bundled_table", "bundled_tasks", "bundled_urdf_texts", "description", "model_path",
+           "planar_chain", "resolve_model", "resolve_task"]
 
 PAPER_3R_FICTITIOUS = (FictitiousRequest("j3", ("fx", "fy"), "child"),)
 """The paper's Table 2: two prismatic fictitious joints between links 2 and 3, reported in
@@ -79,59 +89,23 @@ def bundled_urdf_texts() -> dict[str, str]:
     return out
 
 
-def bundled_models() -> dict[str, Path]:
-    """Bundled DH tables by name (``planar3r`` -> ``.../models/planar3r.yaml``)."""
-    return {p.stem: p for p in sorted(MODELS_DIR.glob("*.yaml"))}
-
-
-def bundled_tasks() -> dict[str, Path]:
-    """Bundled task files by name (``planar3r_pull_1N`` -> ``.../tasks/....yaml``)."""
-    return {p.stem: p for p in sorted(TASKS_DIR.glob("*.yaml"))}
-
-
 def description(path: Path) -> str:
-    """First line of a bundled file's ``description`` or leading comment, or ``""``."""
-    lines = [line.strip() for line in path.read_text(encoding="utf-8").splitlines()]
-    comment = next((x for x in lines if x), "")
-    if comment.startswith("#"):
-        return comment.lstrip("# ").strip()
-    for text in lines:
-        if text.startswith("description:"):
-            return text.partition(":")[2].strip().strip("'\"")
-    return ""
+    """The first sentence, whole, of a bundled file's ``description:`` (else of its leading
+    comment), on one line; ``""`` if it has neither.
 
-
-def _resolve(text: str | os.PathLike, names: dict[str, Path], kind: str, command: str) -> Path:
-    path = Path(text)
-    if path.exists() or str(text) not in names:
-        # A bare word that is neither a file nor a bundled name: say both were tried.
-        if not path.exists() and not path.suffix and len(path.parts) == 1:
-            raise FileError(str(text), f"no such file, and no bundled {kind} of that name"
-                                       f"{did_you_mean(str(text), names)} (`fictload "
-                                       f"{command}` lists them)")
-        return path
-    return names[str(text)]
-
-
-def resolve_model(text: str | os.PathLike) -> Path:
-    """A model argument as a path: a file, a bundled model's name, or
-    ``example-robot-data:<path under its robots folder>``.
-
-    Raises:
-        FileError: A bare word that is neither a file nor a bundled model.
-        ModelError: An example-robot-data file that does not exist.
+    A sentence ends at a full stop followed by a capital letter or the end of the text, so
+    ``Fig. 6`` or ``1.75 m`` do not end it.
     """
-    if os.fspath(text).startswith("example-robot-data:"):
-        from ..robot.loading import resolve_source
-
-        return resolve_source(text)
-    return _resolve(text, bundled_models(), "model", "models")
-
-
-def resolve_task(text: str | os.PathLike) -> Path:
-    """A task argument as a path: a file or a bundled task's name.
-
-    Raises:
-        FileError: A bare word that is neither a file nor a bundled task.
-    """
-    return _resolve(text, bundled_tasks(), "task", "tasks")
+    text = path.read_text(encoding="utf-8")
+    data = parse_structured(text, str(path))
+    found = data.get("description") if isinstance(data, dict) else None
+    if not isinstance(found, str) or not found.strip():
+        comment = []
+        for line in text.splitlines():
+            if not line.startswith("#"):
+                break
+            comment.append(line.lstrip("#").strip())
+        found = " ".join(comment)
+    found = " ".join(found.split())
+    match = re.search(r"\.(?=\s+[A-Z(\"']|$)", found)
+    return found[:match.end()] if match else found

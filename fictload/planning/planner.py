@@ -312,7 +312,8 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     * ``error``: the solver broke down and no phase-1 could classify the task.
 
     Args:
-        task: The validated task, or the path of a task file.
+        task: The validated task, a task file, or a bundled task's name
+            (``"planar3r_pull_1N_fict"``; see :func:`fictload.names.resolve_task`).
         progress: Called with one line per stage / iteration (``None``: silent).
         check_first: Run the static screen (zero acceleration) first; a task it flags is
             tried dynamically (phase-1) before any verdict.

@@ -216,12 +216,67 @@ class MotionLoads:
             motion, self.duration, samples, replay=replay)
 
 
+def check_limits(recording: RecordedMotion, robot: RobotModel, strict: bool = False) -> list[str]:
+    """Recorded joint values outside the model's joint limits, one message per joint.
+
+    A column in degrees (80 "rad" against a +-pi limit) or of another joint is the usual
+    cause; the loads of such a motion are those of a posture the robot cannot take.
+
+    Args:
+        recording: The motion as read.
+        robot: The model whose ``lower`` / ``upper`` limits [rad or m] apply.
+        strict: Raise instead of warn.
+
+    Returns:
+        The messages, each also issued as a ``UserWarning`` (the CLI prints them as
+        ``fictload: warning: ...``).
+
+    Raises:
+        UsageError: ``strict`` and a value is outside its limits (the first such joint).
+    """
+    import warnings
+
+    from ..robot.report import joint_unit
+
+    messages = []
+    for i, joint in enumerate(recording.joints):
+        k = robot.names.index(joint)
+        lower, upper = float(robot.lower[k]), float(robot.upper[k])
+        q = recording.q[:, i]
+        slack = 1e-9 * max(1.0, abs(lower), abs(upper))
+        beyond = np.maximum(lower - slack - q, q - upper - slack)
+        outside = np.flatnonzero(beyond > 0)
+        if not len(outside):
+            continue
+        worst = int(outside[np.argmax(beyond[outside])])
+        unit = joint_unit(robot.model, joint)
+        hint = " (a column in degrees?)" if unit == "rad" and abs(q[worst]) > 2 * np.pi else ""
+        messages.append(f"{recording.source}: joint {joint}: {q[worst]:.6g} {unit} at t = "
+                        f"{recording.times[worst]:.6g} s is outside its limits [{lower:.6g}, "
+                        f"{upper:.6g}] {unit} ({len(outside)} of {len(q)} samples outside)"
+                        f"{hint}")
+    if messages and strict:
+        raise UsageError(messages[0] + "; --strict makes this an error")
+    for message in messages:
+        warnings.warn(message, UserWarning, stacklevel=2)
+    return messages
+
+
 def motion_loads(extended: RobotModel, original: RobotModel, recording: RecordedMotion,
                  loads: tuple[ExternalLoad, ...] = (),
-                 smoothing: float | None = None) -> MotionLoads:
-    """Loads along ``recording`` on the extended model (see the module docstring)."""
+                 smoothing: float | None = None, strict: bool = False) -> MotionLoads:
+    """Loads along ``recording`` on the extended model (see the module docstring).
+
+    A recorded value outside its joint's limits is a warning (:func:`check_limits`), an
+    error with ``strict``.
+
+    Raises:
+        UsageError: No fictitious joints, a bad smoothing, or (``strict``) a value
+            outside the joint limits.
+    """
     if not extended.fictitious:
         raise UsageError("loads along a motion need fictitious joints (--fictitious JOINT)")
+    check_limits(recording, extended, strict)
     tool = ("tool", (0.0, 0.0, 0.0)) if extended.model.existFrame("tool") else None
     return MotionLoads(extended, original, tuple(loads), recording,
                        recording.profiles(smoothing), tool)

@@ -24,6 +24,7 @@ from ..exceptions import (
     ExtensionError,
     FictloadError,
     FileError,
+    MissingFileError,
     ModelError,
     TableError,
     TaskError,
@@ -31,9 +32,9 @@ from ..exceptions import (
 )
 from ..files import read_structured_file
 from ..mechanics.loads import ExternalLoad
-from ..models.bundled import bundled_models
+from ..names import resolve_model, resolve_task
 from ..robot.fictitious import FictitiousRequest, request_from_dict
-from ..robot.loading import EXAMPLE_ROBOT_DATA, load_models, resolve_source
+from ..robot.loading import load_models
 from ..robot.model import RobotModel
 
 TIMINGS = ("quintic", "cubic", "linear", "free")
@@ -296,17 +297,19 @@ class _TaskReader:
         return value
 
     def _model_path(self, text: str) -> Path:
-        """A path relative to the task file, or ``example-robot-data:<relative path>``."""
-        if text.startswith(EXAMPLE_ROBOT_DATA):
-            try:
-                return resolve_source(text)
-            except ModelError as exc:
-                raise self.fail("model", str(exc)) from None
-        path = (self.base / text).resolve()
-        bundled = bundled_models()
-        if not path.exists() and text in bundled:  # a bundled model's name: planar3r
-            return bundled[text]
-        return path
+        """A path relative to the task file, a bundled model's name or
+        ``example-robot-data:<relative path>`` (:func:`fictload.names.resolve_model`)."""
+        try:
+            return resolve_model(text, self.base).resolve()
+        except MissingFileError as exc:
+            if exc.bundled is None:
+                raise self.fail("model", f"{text!r}: {exc.reason}") from None
+            # A task copied out of the package: say the line to write instead.
+            raise self.fail("model", f"no such file {text!r} (relative to {self.base}); the "
+                                     f"bundled model of that name is '{exc.bundled}': write "
+                                     f"'model: {exc.bundled}'") from None
+        except ModelError as exc:
+            raise self.fail("model", str(exc)) from None
 
     def path(self, data: Any) -> Path3D:
         d = self.keys(data, {"type", "from", "to", "points", "timing", "tolerance"}, "path")
@@ -399,8 +402,6 @@ class _TaskReader:
         if d.get("description") is not None:
             self.text(d["description"], "description")
         model = self._model_path(d["model"])
-        if not model.exists():
-            raise self.fail("model", f"file not found: {model}")
         fict = d.get("fictitious") or []
         if not isinstance(fict, list):
             raise self.fail("fictitious", "expected a list of {at, components, frame}")
@@ -516,13 +517,18 @@ def task_from_dict(data: Mapping[str, Any], base: Path = Path("."),
 
 
 def load_task(path: str | Path) -> Task:
-    """Load and validate a task file.
+    """Load and validate a task file, or a bundled task by name.
+
+    Args:
+        path: A task file, or a bundled task's name (``planar3r_pull_1N_fict``; see
+            :func:`fictload.names.resolve_task`).
 
     Raises:
-        TaskError: Missing file, bad syntax, unknown or mistyped fields.
+        TaskError: Missing file (neither a file nor a bundled name), bad syntax, unknown or
+            mistyped fields.
     """
-    path = Path(path)
     try:
+        path = resolve_task(path)
         data = read_structured_file(path)
     except FileError as exc:
         raise TaskError(str(exc), source=exc.source) from None

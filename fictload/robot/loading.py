@@ -9,65 +9,18 @@ decides between a DH table and a URDF, applies ``lock`` / ``keep`` and sets grav
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterable, Sequence
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError, closest
+from ..exceptions import ModelError
+from ..names import EXAMPLE_ROBOT_DATA, example_robots_dir, resolve_model
 from .dh_io import load_table
 from .fictitious import FictitiousRequest, parse_request
 from .model import RobotModel, model_from_table
 
-__all__ = ["EXAMPLE_ROBOT_DATA", "example_robots_dir", "load_models", "resolve_source"]
-
-EXAMPLE_ROBOT_DATA = "example-robot-data:"
-"""Prefix naming a file under example-robot-data's ``robots`` folder."""
-
-
-def example_robots_dir() -> Path:
-    """The robots folder of example-robot-data 6.x (URDFs only, under cmeel.prefix/share).
-
-    Raises:
-        FileNotFoundError: The package is not installed.
-    """
-    candidates = [Path(pin.__file__).parents[4]] + [Path(p) / "cmeel.prefix"
-                                                    for p in sys.path]
-    for prefix in candidates:
-        robots = prefix / "share" / "example-robot-data" / "robots"
-        if robots.is_dir():
-            return robots
-    raise FileNotFoundError("example-robot-data URDFs not found (pip install example-robot-data)")
-
-
-def resolve_source(source: str | os.PathLike) -> Path:
-    """A model path, with ``example-robot-data:<relative path>`` resolved.
-
-    Raises:
-        ModelError: example-robot-data is named but not installed, or has no such file
-            (the message shows its robots folder).
-    """
-    text = os.fspath(source)
-    if not text.startswith(EXAMPLE_ROBOT_DATA):
-        return Path(text)
-    try:
-        robots = example_robots_dir()
-    except FileNotFoundError as exc:
-        raise ModelError(f"{text}: {exc}", source=text) from None
-    relative = text[len(EXAMPLE_ROBOT_DATA):].lstrip("/")
-    path = robots / relative
-    if not relative or not path.is_file():
-        near = sorted(str(p.relative_to(robots)) for p in robots.rglob("*.urdf"))
-        guess = closest(relative, near)
-        if guess is None:  # often only the file name is right: suggest where it is
-            by_name = {Path(n).name: n for n in reversed(near)}
-            guess = by_name.get(closest(Path(relative).name, by_name) or "")
-        hint = f" (did you mean '{guess}'?)" if guess else ""
-        raise ModelError(f"{text}: no such file in example-robot-data's robots folder "
-                         f"{robots}{hint}", source=text)
-    return path
+__all__ = ["EXAMPLE_ROBOT_DATA", "example_robots_dir", "load_models"]
 
 
 def load_models(source: str | os.PathLike,
@@ -78,8 +31,9 @@ def load_models(source: str | os.PathLike,
     """The extended and the original model of a DH table or URDF file.
 
     Args:
-        source: A DH table (``.yaml``, ``.yml``, ``.json``), a ``.urdf`` file, or
-            ``example-robot-data:<path under robots/>``.
+        source: A DH table (``.yaml``, ``.yml``, ``.json``), a ``.urdf`` file, a bundled
+            model's name (``planar3r``) or ``example-robot-data:<path under robots/>``
+            (see :func:`fictload.names.resolve_model`).
         fictitious: Fictitious-joint requests, or their text ``"j3:fx,fy"``; none gives
             the model as it is (with the fictitious joints the file itself records).
         lock: URDF only: real joints to lock at 0 (become fixed joints).
@@ -93,9 +47,11 @@ def load_models(source: str | os.PathLike,
 
     Raises:
         TableError, ConversionError, ExtensionError: The file or a request is invalid.
-        ModelError: ``lock`` / ``keep`` on a DH table, or an unknown joint in them.
+        ModelError: ``lock`` / ``keep`` on a DH table, or an unknown joint in them; an
+            example-robot-data file that does not exist.
+        FileError: ``source`` is neither a file nor a bundled model's name.
     """
-    path = resolve_source(source)
+    path = resolve_model(source)
     # Strings as on the command line ("j3:fx,fy") work for tables as for URDFs.
     requests = [parse_request(r) if isinstance(r, str) else r for r in fictitious]
     if path.suffix.lower() == ".urdf":

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .dh import DHTable
 from .fictitious import constraint_map
@@ -88,20 +88,43 @@ def format_mapping(table: DHTable) -> str:
     return _grid(["#", "fictitious joint", "measures joint", "component", "frame"], rows)
 
 
+_AXES = {"X": "x", "Y": "y", "Z": "z"}
+
+
+def joint_type(model: Any, name: str) -> str:
+    """A Pinocchio joint's type in URDF words: ``revolute (z)``, ``continuous``,
+    ``prismatic (x)``, ... (the axis in the joint's frame when Pinocchio aligned it)."""
+    short = model.joints[model.getJointId(name)].shortname().removeprefix("JointModel")
+    for prefix, kind in (("RUB", "continuous"), ("R", "revolute"), ("P", "prismatic")):
+        axis = short.removeprefix(prefix)
+        if short.startswith(prefix) and axis in _AXES:
+            return f"{kind} ({_AXES[axis]})"
+    words = {"RevoluteUnboundedUnaligned": "continuous", "RevoluteUnaligned": "revolute",
+             "PrismaticUnaligned": "prismatic", "FreeFlyer": "floating"}
+    return words.get(short, short.lower())
+
+
+def joint_unit(model: Any, name: str) -> str:
+    """The unit of a joint's position: ``m`` for a prismatic joint, else ``rad``."""
+    return "m" if joint_type(model, name).startswith("prismatic") else "rad"
+
+
 def format_model(robot: RobotModel, source: str) -> str:
     """Joints of a Pinocchio model (from a URDF): type, limits, effort, moved mass, and
-    which joints are fictitious and what they measure."""
+    which joints are fictitious and what they measure, with units."""
     model = robot.model
     fictitious = {r.name: r for r in robot.fictitious}
     rows = []
     for i, name in enumerate(robot.names):
         jid = model.getJointId(name)
-        kind = model.joints[jid].shortname().removeprefix("JointModel")
+        unit = joint_unit(model, name)
         row = fictitious.get(name)
         role = "real" if row is None else f"fictitious: {row.joint} {row.component} ({row.frame})"
-        effort = "-" if not math.isfinite(robot.effort[i]) else f"{robot.effort[i]:g}"
-        rows.append([str(i + 1), name, kind, f"[{_num(robot.lower[i])}, {_num(robot.upper[i])}]",
-                     effort, f"{model.inertias[jid].mass:g}", role])
+        effort = ("-" if not math.isfinite(robot.effort[i])
+                  else f"{robot.effort[i]:g} {'N' if unit == 'm' else 'N m'}")
+        rows.append([str(i + 1), name, joint_type(model, name),
+                     f"[{_num(robot.lower[i])}, {_num(robot.upper[i])}] {unit}", effort,
+                     f"{model.inertias[jid].mass:g}", role])
     head = (f"{model.name} ({source}: {robot.nv} joints, {len(robot.fictitious)} fictitious, "
             f"total mass {sum(i.mass for i in model.inertias):g} kg)")
     return head + "\n" + _grid(["#", "joint", "type", "limits", "effort", "body mass [kg]",

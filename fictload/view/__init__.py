@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from ..extras import require_extra
 from .html import render, write_html
 from .scene import Scene, scene_from_outdir, scene_from_result
 
@@ -26,7 +27,12 @@ def _scene(source: Any) -> Scene:
 
 
 def write_view(source: Any, path: str | Path) -> Path:
-    """Write the HTML view of a result, a recorded motion's loads, or an output folder."""
+    """Write the HTML view of a result, a recorded motion's loads, or an output folder.
+
+    Raises:
+        MissingExtraError: meshcat is not installed (``pip install 'fictload[view]'``).
+    """
+    require_extra("view", "the 3-D view")
     return write_html(_scene(source), path)
 
 
@@ -36,6 +42,7 @@ def show_view(source: Any, height: int = 480):
     it works with a remote kernel and in a saved notebook)."""
     import html as html_text
 
+    require_extra("view", "the 3-D view")
     from IPython.display import HTML
 
     page = html_text.escape(render(_scene(source)), quote=True)
