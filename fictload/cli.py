@@ -225,13 +225,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .planning.planner import analyse, check_task, effort_limits
+    from .planning.planner import analyse, check_reach, check_task, effort_limits
     from .planning.task import load_task, task_models
 
     task = load_task(_task_path(args.task))
     robot, _ = task_models(task)
     check_task(task, robot)
-    diagnosis = analyse(task, robot, effort_limits(task, robot), _progress(args))
+    effort = effort_limits(task, robot)
+    check_reach(task, robot, effort)
+    diagnosis = analyse(task, robot, effort, _progress(args))
     print(diagnosis.message())
     return 0 if diagnosis.feasible else 1
 

@@ -69,7 +69,8 @@ def test_example_robot_data_where_a_urdf_is_expected(tmp_path):
     assert verified.returncode == 0, verified.stdout + verified.stderr
     missing = fictload(None, "show", "example-robot-data:double_pendulum.urdf", cwd=tmp_path)
     assert missing.returncode == 2 and "robots folder" in missing.stderr
-    assert "did you mean 'double_pendulum_description/urdf/double_pendulum" in missing.stderr
+    assert ("did you mean 'example-robot-data:double_pendulum_description/urdf/double_pendulum"
+            in missing.stderr)
 
 
 @pytest.mark.slow

@@ -223,6 +223,44 @@ def check_task(task: Task, robot: RobotModel) -> None:
                                 f"for {len(robot.real_indices)} real joints")
 
 
+def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
+    """Every path sample is within reach of the end effector (raises TaskError).
+
+    Run before any progress line, so that an unreachable path is one error line and
+    nothing else. Kinematic projections (damped Gauss-Newton within the joint limits,
+    milliseconds a sample) by continuation along the path, from 8 seeds where the warm
+    start falls off; only a sample none of them reaches gets the load-aware inverse
+    kinematics of the planner's seed, so a reachable path is never rejected here unless
+    that seed would fail on it too.
+
+    Raises:
+        TaskError: A path point out of reach (file, point and time).
+    """
+    if task.path is None or task.end_effector is None:
+        return
+    statics = StaticAnalysis(robot, task.loads, task.end_effector, np.array(task.point), effort)
+    times = np.linspace(0.0, task.duration, task.samples)
+    seeds = statics.seeds(8)
+
+    def onto(target: np.ndarray, starts: list[np.ndarray]) -> np.ndarray | None:
+        for start in starts:
+            q = statics.project(target, start)
+            if np.linalg.norm(statics.position(q)[0] - target) < 1e-6:
+                return q
+        return None
+
+    previous = None
+    for t, target in zip(times, task.path.at(times / task.duration), strict=True):
+        found = onto(target, seeds if previous is None else [previous, *seeds])
+        if found is None:
+            found = statics.ik(target, seeds if previous is None else [previous, *seeds],
+                               previous)
+        if found is None:
+            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
+                            f"t = {t:.3g} s is out of reach of '{task.end_effector}'")
+        previous = found
+
+
 def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
             progress: Callable[[str], None] | None = None) -> Diagnosis:
     """Best static torque-limit margin at every path sample (see :mod:`statics`)."""
@@ -336,6 +374,7 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     robot, _ = task_models(task)
     check_task(task, robot)
     effort = effort_limits(task, robot)
+    check_reach(task, robot, effort)  # bad input is one error line, before any progress
     name = solver or task.solver.name
     transcription = Transcription(task, robot, effort)
     tolerance = 10 * task.solver.feasibility
