@@ -309,13 +309,26 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def cmd_models(args: argparse.Namespace) -> int:
-    from .models.bundled import bundled_models, description
-    from .robot.loading import example_robots_dir
+def _listing(names: dict[str, Path]) -> None:
+    """One entry a name: the description's first sentence, whole, wrapped under itself."""
+    import shutil
+    import textwrap
 
+    from .models.bundled import description
+
+    width = max(map(len, names), default=0)
+    columns = max(60, shutil.get_terminal_size((100, 24)).columns)
+    for name, path in names.items():
+        text = textwrap.fill(description(path), columns - 1, initial_indent=" " * (width + 4),
+                             subsequent_indent=" " * (width + 4))
+        print(f"  {name:<{width}}  {text.lstrip()}")
+
+
+def cmd_models(args: argparse.Namespace) -> int:
     print("bundled models (give the name wherever a model file is expected):")
-    for name, path in bundled_models().items():
-        print(f"  {name:<12} {description(path)}")
+    _listing(bundled_models())
+    from .names import example_robots_dir
+
     try:
         robots = str(example_robots_dir())
     except FileNotFoundError:
@@ -325,13 +338,8 @@ def cmd_models(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from .models.bundled import bundled_tasks, description
-
     print("bundled tasks (give the name wherever a task file is expected):")
-    tasks = bundled_tasks()
-    width = max(map(len, tasks), default=0)
-    for name, path in tasks.items():
-        print(f"  {name:<{width}}  {description(path)}")
+    _listing(bundled_tasks())
     return 0
 
 

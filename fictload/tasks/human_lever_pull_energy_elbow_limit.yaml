@@ -1,7 +1,7 @@
 # Elbow loads as a design objective: the energy lever pull with the varus/valgus moment at
 # the elbow (mx, measured by the fictitious revolute joint) bounded to 28 N m, half its
 # unbounded peak (56 N m). README: -50 % peak for +0.007 % energy.
-description: Lever pull of the paper's human example (500 N, 2 s, energy cost), elbow loads
+description: Lever pull of the paper's human example (500 N, 2 s, energy cost), elbow loads, the elbow's varus/valgus moment bounded to 28 N m
 model: ../models/human21.yaml
 fictitious: [{at: elbow_flex, components: [fx, fy, fz, mx], frame: child}]
 duration: 2.0
