@@ -78,7 +78,7 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
     """``pip install .`` of a copy of the sources (as a fresh checkout), run elsewhere."""
     source = tmp_path / "src"
     source.mkdir()
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, source / name)
     shutil.copytree(ROOT / "fictload", source / "fictload",
                     ignore=shutil.ignore_patterns("__pycache__"))
