@@ -287,6 +287,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     Raises:
         FictloadError: Bad input (the CLI maps it to exit code 2).
     """
+    if args.scheduler:
+        require_extra("sweep", "fictload sweep --scheduler")
     from .sweep import case_label, run_sweep
 
     result = run_sweep(_task_path(args.task), args.set, args.output, workers=args.workers,

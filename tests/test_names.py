@@ -322,3 +322,12 @@ def test_the_view_without_its_extra_is_one_line_naming_the_install(capsys, tmp_p
     with pytest.raises(fictload.MissingExtraError, match=r"fictload\[view\]"):
         fictload.write_view(out, tmp_path / "v.html")
 
+
+
+def test_a_cluster_sweep_without_its_extra_is_one_line(capsys, tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dask", None)  # as if not installed
+    out = tmp_path / "sweep"
+    code, stdout, err = run(capsys, "sweep", "planar3r_pull_1N", "--set", "duration=2,3",
+                            "-o", out, "--scheduler", "tcp://127.0.0.1:8786")
+    assert code == 2 and not stdout and not out.exists()
+    assert "pip install 'fictload[sweep]'" in one_error_line(err)
