@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import shutil
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,17 @@ ROOT = Path(__file__).resolve().parents[1]
 TASKS = ROOT / "fictload" / "tasks"
 MODELS = ROOT / "fictload" / "models"
 PLANAR3R = MODELS / "planar3r.yaml"
+
+
+def copy_sources(dest: Path) -> Path:
+    """What ``pip install <checkout>`` builds from (pyproject, README, LICENSE, the package),
+    copied into ``dest`` as a fresh checkout would have it; returns ``dest``."""
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, dest / name)
+    shutil.copytree(ROOT / "fictload", dest / "fictload",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    return dest
 
 
 def _same(x: Any, y: Any, atol: float) -> bool:

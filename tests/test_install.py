@@ -14,7 +14,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
-from helpers import ROOT
+from helpers import ROOT, copy_sources
 
 from fictload.extras import EXTRAS
 
@@ -161,12 +161,7 @@ def test_a_fresh_venv_without_extras_plans_by_name_and_hints_at_the_view(tmp_pat
     missing extra). The wheels come from pip's cache, which the suite's own install just
     filled, so on CI this downloads little or nothing and takes about a minute.
     """
-    source = tmp_path / "checkout"
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
-        shutil.copy(ROOT / name, source / name)
-    shutil.copytree(ROOT / "fictload", source / "fictload",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    source = copy_sources(tmp_path / "checkout")
     venv = tmp_path / "venv"
     assert run([sys.executable, "-m", "venv", venv], tmp_path).returncode == 0
     python, fictload = venv / "bin" / "python", venv / "bin" / "fictload"

@@ -6,14 +6,13 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
 import pytest
-from helpers import ROOT
+from helpers import copy_sources
 
 from fictload.cli import main
 
@@ -76,12 +75,7 @@ def test_example_robot_data_where_a_urdf_is_expected(tmp_path):
 @pytest.mark.slow
 def test_pip_install_into_a_fresh_venv(tmp_path):
     """``pip install .`` of a copy of the sources (as a fresh checkout), run elsewhere."""
-    source = tmp_path / "src"
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
-        shutil.copy(ROOT / name, source / name)
-    shutil.copytree(ROOT / "fictload", source / "fictload",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    source = copy_sources(tmp_path / "src")
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = str(venv / "bin" / "python")
