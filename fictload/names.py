@@ -144,11 +144,11 @@ def _resolve(text: str | os.PathLike, names: dict[str, Path], kind: str, command
     where = f" (relative to {base})" if base is not None and not Path(raw).is_absolute() else ""
     stem = Path(raw).stem
     if stem in names:  # a path to a bundled file that is not there, e.g. a copied task
-        raise MissingFileError(raw, f"no such file{where}; the bundled {kind} of that name "
-                                    f"is '{stem}': give its name", bundled=stem)
+        raise MissingFileError(raw, f"file not found{where}; the bundled {kind} of that "
+                                    f"name is '{stem}': give its name", bundled=stem)
     guess = closest_file(stem, names)
     hint = f" (did you mean the bundled {kind} '{guess}'?)" if guess else ""
-    raise MissingFileError(raw, f"no such file{where}{hint}")
+    raise MissingFileError(raw, f"file not found{where}{hint}")
 
 
 def resolve_model(text: str | os.PathLike, base: str | os.PathLike | None = None) -> Path:

@@ -58,7 +58,7 @@ def test_dh2urdf_loads_everywhere(tmp_path, capsys):
     (["dh2urdf", MODEL, "-f", "j3:fq", "-o", "OUT"], "unknown component 'fq'"),
     (["dh2urdf", MODEL, "-f", "j3:mz", "-o", "OUT"], "actuates"),
     (["dh2urdf", MODEL, "-f", "j3:fx,fy:parent", "-o", "OUT"], "fz"),
-    (["dh2urdf", "missing.yaml", "-o", "OUT"], "no such file"),
+    (["dh2urdf", "missing.yaml", "-o", "OUT"], "file not found"),
     (["extend", MODEL, "-f", "j3:fx,fx"], "twice"),
 ])
 def test_bad_input_exit_2_one_line_no_file(tmp_path, capsys, argv, needle):

@@ -43,7 +43,7 @@ def test_bundled_task_loads():
     ({"path": {"type": "spiral"}}, "path.type"),
     ({"loads": [{"force": [1, 0, 0]}]}, "loads[0].link"),
     ({"loads": [{"link": "j3_link", "force": [1, 0]}]}, "loads[0].force"),
-    ({"model": "nowhere.yaml"}, "no such file"),
+    ({"model": "nowhere.yaml"}, "file not found"),
     ({"fictitious": [{"at": "j3", "components": ["fw"]}]}, "unknown component 'fw'"),
     ({"spline": {"degree": 3, "control_points": 2}}, "spline.control_points"),
 ])

@@ -305,7 +305,7 @@ class _TaskReader:
             if exc.bundled is None:
                 raise self.fail("model", f"{text!r}: {exc.reason}") from None
             # A task copied out of the package: say the line to write instead.
-            raise self.fail("model", f"no such file {text!r} (relative to {self.base}); the "
+            raise self.fail("model", f"file not found: {text!r} (relative to {self.base}); the "
                                      f"bundled model of that name is '{exc.bundled}': write "
                                      f"'model: {exc.bundled}'") from None
         except ModelError as exc:
