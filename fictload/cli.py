@@ -260,18 +260,22 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
                     "case is optimal, 1 otherwise, 2 on bad input.",
         epilog=SUMMARY_HELP)
     sw.add_argument("task", help="task file (YAML) or a bundled task's name")
-    sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
-                    help="sweep a task field: PATH like loads[0].force[0], duration, "
-                         "torque_limits.j1; VALUES a comma list (-1,-1000) or an inclusive "
-                         "range start:stop:count; repeatable (Cartesian product)")
+    required = _required(sw)
+    required.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
+                          help="sweep a task field: PATH like loads[0].force[0], duration, "
+                               "torque_limits.j1; VALUES a comma list (-1,-1000) or an "
+                               "inclusive range start:stop:count; repeatable (Cartesian "
+                               "product)")
     sw.add_argument("--zip", action="store_true",
                     help="pair the --set lists element by element instead of the product")
-    sw.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    required.add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                          help="output folder")
     sw.add_argument("--workers", "-j", type=int, metavar="N",
                     help="local worker processes (default: CPU count; 1: in this process)")
     sw.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run on a Dask cluster (tcp://host:port); workers need fictload "
-                         "and the same file system paths")
+                    help="run on a Dask cluster (tcp://host:port; needs the sweep extra: "
+                         "pip install 'fictload[sweep]'); workers need fictload and the same "
+                         "file system paths")
     sw.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sw.add_argument("--no-check", action="store_true",
@@ -478,7 +482,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="skip the static screen (zero acceleration); verdicts are the "
                          "same, a flagged task is always tried dynamically")
     pl.add_argument("--view", action="store_true",
-                    help="also write OUTDIR/view.html, the 3-D view (see fictload view)")
+                    help="also write OUTDIR/view.html, the 3-D view (see fictload view; "
+                         "needs the view extra)")
     pl.set_defaults(func=cmd_plan)
 
     ch = sub.add_parser("check", help="static screen of a task along its path (zero "
@@ -507,7 +512,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def _add_view_parser(sub) -> None:
-    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file")
+    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file "
+                                       "(needs pip install 'fictload[view]')")
     view.add_argument("outdir", help="output folder of fictload plan or fictload loads")
     view.add_argument("-o", "--output", help="HTML file to write (default OUTDIR/view.html)")
     view.set_defaults(func=cmd_view)
@@ -581,7 +587,8 @@ def _add_loads_parser(sub) -> None:
                           help="a .csv file (torques, loads and their split at the recorded "
                                "times) or an output folder like fictload plan's")
     lo.add_argument("--no-plots", action="store_true", help="folder output: skip the figures")
-    lo.add_argument("--view", action="store_true", help="folder output: also write view.html")
+    lo.add_argument("--view", action="store_true", help="folder output: also write view.html "
+                                                        "(needs the view extra)")
     lo.add_argument("--verify", action="store_true",
                     help="run fictload verify's independent checks on the motion")
     lo.add_argument("--samples", type=int, default=41, help="verification samples (41)")

@@ -166,6 +166,8 @@ def help_of(command: str) -> str:
     ("extend", ("--fictitious",)),
     ("loads", ("--motion", "--output")),
     ("plan", ("--output",)),
+    ("dh2urdf", ("--output",)),
+    ("sweep", ("--set", "--output")),
 ])
 def test_help_lists_required_options_as_required(command, required):
     text = help_of(command)
