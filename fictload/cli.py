@@ -39,22 +39,12 @@ def _requests(values: Sequence[str] | None) -> list[FictitiousRequest]:
     return [parse_request(v) for v in values or ()]
 
 
-def _model_path(text: str) -> Path:
-    """A model argument: a file, a bundled model's name or example-robot-data:<path>."""
-    return resolve_model(text)
-
-
-def _task_path(text: str) -> Path:
-    """A task argument: a file or a bundled task's name."""
-    return resolve_task(text)
-
-
 def _is_urdf(path: Path) -> bool:
     return path.suffix.lower() in (".urdf", ".xml")
 
 
 def _table(args: argparse.Namespace) -> DHTable:
-    path = _model_path(args.model)
+    path = resolve_model(args.model)
     if _is_urdf(path):
         raise UsageError(f"{path}: {args.command} works on DH tables (YAML or JSON); for a "
                          "URDF use add-fictitious")
@@ -62,7 +52,7 @@ def _table(args: argparse.Namespace) -> DHTable:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    path = _model_path(args.model)
+    path = resolve_model(args.model)
     if _is_urdf(path):
         from .robot.loading import load_models
         from .robot.report import format_model
@@ -118,14 +108,14 @@ def _progress(args: argparse.Namespace):
 def _verify_kind(text: str) -> tuple[str, Path]:
     """("model" or "task", path) of verify's argument, decided by content, not by hope."""
     if text.startswith(EXAMPLE_ROBOT_DATA):
-        return "model", _model_path(text)
+        return "model", resolve_model(text)
     path = Path(text)
     if not path.exists():
         if text in bundled_models():
             return "model", bundled_models()[text]
         if text in bundled_tasks():
             return "task", bundled_tasks()[text]
-        _model_path(text)  # raises: neither a file nor a bundled name
+        resolve_model(text)  # raises: neither a file nor a bundled name
     if _is_urdf(path):
         return "model", path
     data = read_structured_file(path)
@@ -209,7 +199,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     outdir = check_writable(args.output, folder=True)  # before minutes of work
     if args.view:
         require_extra("view", "fictload plan --view")
-    task = load_task(_task_path(args.task))
+    task = load_task(resolve_task(args.task))
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
     files = write_outputs(result, outdir, plots=not args.no_plots)
@@ -228,7 +218,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from .planning.planner import analyse, check_reach, check_task, effort_limits
     from .planning.task import load_task, task_models
 
-    task = load_task(_task_path(args.task))
+    task = load_task(resolve_task(args.task))
     robot, _ = task_models(task)
     check_task(task, robot)
     effort = effort_limits(task, robot)
@@ -243,7 +233,7 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
 
     requests = _requests(args.fictitious)
     check_writable(args.output)
-    add_fictitious_file(_model_path(args.urdf), requests, args.output,
+    add_fictitious_file(resolve_model(args.urdf), requests, args.output,
                         lock=tuple(args.lock or ()), keep=tuple(args.keep) if args.keep else None)
     print(f"wrote {args.output} with fictitious joints at "
           f"{', '.join(r.at for r in requests)}")
@@ -295,7 +285,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         require_extra("sweep", "fictload sweep --scheduler")
     from .sweep import case_label, run_sweep
 
-    result = run_sweep(_task_path(args.task), args.set, args.output, workers=args.workers,
+    result = run_sweep(resolve_task(args.task), args.set, args.output, workers=args.workers,
                        scheduler=args.scheduler, solver=args.solver,
                        plots=not args.no_plots, progress=not args.quiet,
                        combine="zip" if args.zip else "product",
@@ -529,7 +519,7 @@ def cmd_loads(args: argparse.Namespace) -> int:
     check_writable(out, folder=out.suffix.lower() != ".csv")
     if args.view and out.suffix.lower() != ".csv":
         require_extra("view", "fictload loads --view")
-    path = _model_path(args.model)
+    path = resolve_model(args.model)
     extended, original = load_models(path, requests, gravity=args.gravity)
     if not extended.fictitious:
         raise UsageError(f"{args.model}: no fictitious joints to measure the loads with; give "
