@@ -70,8 +70,8 @@ def test_model_report_of_an_extended_urdf(tmp_path):
                  "-o", str(out)]) == 0
     lines = format_model(load_models(out)[0], "ext.urdf").splitlines()
     assert lines[0] == "planar3r (ext.urdf: 4 joints, 1 fictitious, total mass 30 kg)"
-    assert lines[5].split() == ["3", "j2_fict_fx", "PX", "[0,", "0]", "-", "10",
-                                "fictitious:", "j2", "fx", "(child)"]
+    assert lines[5].split() == ["3", "j2_fict_fx", "prismatic", "(x)", "[0,", "0]", "m", "-",
+                                "10", "fictitious:", "j2", "fx", "(child)"]
 
 
 # ------------------------------------------------------------------ verify --result

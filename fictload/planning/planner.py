@@ -229,9 +229,9 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
     Run before any progress line, so that an unreachable path is one error line and
     nothing else. Kinematic projections (damped Gauss-Newton within the joint limits,
     milliseconds a sample) by continuation along the path, from 8 seeds where the warm
-    start falls off; only a sample none of them reaches gets the load-aware inverse
-    kinematics of the planner's seed, so a reachable path is never rejected here unless
-    that seed would fail on it too.
+    start falls off. A sample none of them reaches gets the load-aware inverse kinematics
+    the planner's first seed uses (:meth:`StaticAnalysis.ik`) before it is called out of
+    reach, so this check rejects no more than that seed would, only sooner.
 
     Raises:
         TaskError: A path point out of reach (file, point and time).
