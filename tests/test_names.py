@@ -333,3 +333,17 @@ def test_a_cluster_sweep_without_its_extra_is_one_line(capsys, tmp_path, monkeyp
                             "-o", out, "--scheduler", "tcp://127.0.0.1:8786")
     assert code == 2 and not stdout and not out.exists()
     assert "pip install 'fictload[sweep]'" in one_error_line(err)
+
+
+@pytest.mark.slow  # a whole plan (about 4 s of CPU); the fresh-venv test plans by name too
+def test_the_docs_python_snippet_runs_from_another_folder(tmp_path, monkeypatch):
+    from helpers import ROOT
+
+    page = (ROOT / "docs" / "names-and-files.md").read_text()
+    snippets = re.findall(r"```python\n(.*?)```", page, flags=re.S)
+    assert len(snippets) == 1
+    monkeypatch.chdir(tmp_path)
+    scope: dict = {}
+    exec(compile(snippets[0], "docs/names-and-files.md", "exec"), scope)
+    assert scope["result"].status == "optimal"
+    assert scope["path"].name == "human21.yaml" and scope["ur5"].nv == 6
