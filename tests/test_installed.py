@@ -79,15 +79,16 @@ def test_pip_install_into_a_fresh_venv(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = str(venv / "bin" / "python")
-    # The dependencies come from this environment (no downloads of pin etc.); fictload
-    # itself is built and installed from the copy.
+    # fictload itself is built and installed from the copy; then the dependencies come from
+    # this environment (no downloads of pin etc.). In that order: with the .pth first, the
+    # build would see this environment's setuptools instead of its isolated one.
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", str(source)],
+                   check=True, timeout=600)
     purelib = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()"
                               "['purelib'])"], capture_output=True, text=True,
                              check=True).stdout.strip()
     ours = sysconfig.get_paths()["purelib"]
     Path(purelib, "deps.pth").write_text(f"import site; site.addsitedir({ours!r})\n")
-    subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", str(source)],
-                   check=True, timeout=600)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     where = subprocess.run([python, "-c", "import fictload; print(fictload.__file__)"],
