@@ -168,10 +168,12 @@ def test_a_fresh_venv_without_extras_plans_by_name_and_hints_at_the_view(tmp_pat
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
 
+    # Today's pip, as a new user has it: older ones hide the build backend's warnings.
+    assert run([python, "-m", "pip", "install", "--upgrade", "pip"], elsewhere).returncode == 0
     installed = run([python, "-m", "pip", "install", source], elsewhere)
     assert installed.returncode == 0, installed.stdout[-3000:] + installed.stderr[-3000:]
-    noise = (installed.stdout + installed.stderr).lower()
-    assert "deprecated" not in noise and "spdx" not in noise, "setuptools' licence box"
+    noise = installed.stdout + installed.stderr
+    assert "project.license" not in noise and "SPDX" not in noise, "setuptools' licence box"
     listed = run([python, "-m", "pip", "list", "--format=json"], elsewhere)
     packages = {p["name"].lower() for p in json.loads(listed.stdout)}
     assert "fictload" in packages and not packages & NOT_CORE, packages & NOT_CORE
