@@ -77,9 +77,9 @@ def export_osim(source: str | os.PathLike, output: str | os.PathLike, *, task: b
     if output.suffix.lower() != ".osim":
         raise UsageError(f"{output}: the model file must end in .osim")
     check_writable(output)
-    from ..robot.loading import resolve_source
+    from ..names import resolve_model, resolve_task
 
-    path = resolve_source(source)
+    path = resolve_task(source) if task else resolve_model(source)
     robot, loads, duration = _source(path, task)
     if loads_file is not None:
         if loads:
