@@ -74,6 +74,7 @@ nav:
       - Dynamics and verification: dynamics.md
       - Recorded motions: recorded.md
       - Planning and verdicts: planning.md
+      - Names and files: names-and-files.md
       - Solvers: solvers.md
       - 3-D view: view.md
       - OpenSim bridge: opensim.md

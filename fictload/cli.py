@@ -20,7 +20,9 @@ from typing import Any
 
 from . import __version__
 from .exceptions import FictloadError, UsageError
+from .extras import require_extra
 from .files import check_writable, read_structured_file, write_text_atomic
+from .names import EXAMPLE_ROBOT_DATA, bundled_models, bundled_tasks, resolve_model, resolve_task
 from .robot.dh import DHTable
 from .robot.dh_io import dump_table, load_table
 from .robot.fictitious import FictitiousRequest, extend, parse_request
@@ -37,26 +39,12 @@ def _requests(values: Sequence[str] | None) -> list[FictitiousRequest]:
     return [parse_request(v) for v in values or ()]
 
 
-def _model_path(text: str) -> Path:
-    """A model argument: a file, a bundled model's name or example-robot-data:<path>."""
-    from .models.bundled import resolve_model
-
-    return resolve_model(text)
-
-
-def _task_path(text: str) -> Path:
-    """A task argument: a file or a bundled task's name."""
-    from .models.bundled import resolve_task
-
-    return resolve_task(text)
-
-
 def _is_urdf(path: Path) -> bool:
     return path.suffix.lower() in (".urdf", ".xml")
 
 
 def _table(args: argparse.Namespace) -> DHTable:
-    path = _model_path(args.model)
+    path = resolve_model(args.model)
     if _is_urdf(path):
         raise UsageError(f"{path}: {args.command} works on DH tables (YAML or JSON); for a "
                          "URDF use add-fictitious")
@@ -64,7 +52,7 @@ def _table(args: argparse.Namespace) -> DHTable:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    path = _model_path(args.model)
+    path = resolve_model(args.model)
     if _is_urdf(path):
         from .robot.loading import load_models
         from .robot.report import format_model
@@ -85,10 +73,7 @@ def cmd_extend(args: argparse.Namespace) -> int:
     if args.output:
         check_writable(args.output)
     table = _table(args)
-    requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("extend needs at least one --fictitious JOINT[:components[:side]]")
-    extended = extend(table, requests)
+    extended = extend(table, _requests(args.fictitious))
     if args.output:
         out = Path(args.output)
         write_atomic(out, dump_table(extended, "json" if out.suffix == ".json" else "yaml"))
@@ -122,17 +107,15 @@ def _progress(args: argparse.Namespace):
 
 def _verify_kind(text: str) -> tuple[str, Path]:
     """("model" or "task", path) of verify's argument, decided by content, not by hope."""
-    if text.startswith("example-robot-data:"):
-        return "model", _model_path(text)
+    if text.startswith(EXAMPLE_ROBOT_DATA):
+        return "model", resolve_model(text)
     path = Path(text)
     if not path.exists():
-        from .models.bundled import bundled_models, bundled_tasks
-
         if text in bundled_models():
             return "model", bundled_models()[text]
         if text in bundled_tasks():
             return "task", bundled_tasks()[text]
-        _model_path(text)  # raises: neither a file nor a bundled name
+        resolve_model(text)  # raises: neither a file nor a bundled name
     if _is_urdf(path):
         return "model", path
     data = read_structured_file(path)
@@ -214,7 +197,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from .planning.task import load_task
 
     outdir = check_writable(args.output, folder=True)  # before minutes of work
-    task = load_task(_task_path(args.task))
+    if args.view:
+        require_extra("view", "fictload plan --view")
+    task = load_task(resolve_task(args.task))
     result = plan(task, progress=_progress(args), check_first=not args.no_check,
                   solver=args.solver)
     files = write_outputs(result, outdir, plots=not args.no_plots)
@@ -230,13 +215,15 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_check(args: argparse.Namespace) -> int:
-    from .planning.planner import analyse, check_task, effort_limits
+    from .planning.planner import analyse, check_reach, check_task, effort_limits
     from .planning.task import load_task, task_models
 
-    task = load_task(_task_path(args.task))
+    task = load_task(resolve_task(args.task))
     robot, _ = task_models(task)
     check_task(task, robot)
-    diagnosis = analyse(task, robot, effort_limits(task, robot), _progress(args))
+    effort = effort_limits(task, robot)
+    check_reach(task, robot, effort)
+    diagnosis = analyse(task, robot, effort, _progress(args))
     print(diagnosis.message())
     return 0 if diagnosis.feasible else 1
 
@@ -245,10 +232,8 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
     from .robot.urdf_fictitious import add_fictitious_file
 
     requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("add-fictitious needs at least one --fictitious JOINT[:components[:side]]")
     check_writable(args.output)
-    add_fictitious_file(_model_path(args.urdf), requests, args.output,
+    add_fictitious_file(resolve_model(args.urdf), requests, args.output,
                         lock=tuple(args.lock or ()), keep=tuple(args.keep) if args.keep else None)
     print(f"wrote {args.output} with fictitious joints at "
           f"{', '.join(r.at for r in requests)}")
@@ -265,18 +250,22 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
                     "case is optimal, 1 otherwise, 2 on bad input.",
         epilog=SUMMARY_HELP)
     sw.add_argument("task", help="task file (YAML) or a bundled task's name")
-    sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
-                    help="sweep a task field: PATH like loads[0].force[0], duration, "
-                         "torque_limits.j1; VALUES a comma list (-1,-1000) or an inclusive "
-                         "range start:stop:count; repeatable (Cartesian product)")
+    required = _required(sw)
+    required.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
+                          help="sweep a task field: PATH like loads[0].force[0], duration, "
+                               "torque_limits.j1; VALUES a comma list (-1,-1000) or an "
+                               "inclusive range start:stop:count; repeatable (Cartesian "
+                               "product)")
     sw.add_argument("--zip", action="store_true",
                     help="pair the --set lists element by element instead of the product")
-    sw.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    required.add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                          help="output folder")
     sw.add_argument("--workers", "-j", type=int, metavar="N",
                     help="local worker processes (default: CPU count; 1: in this process)")
     sw.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run on a Dask cluster (tcp://host:port); workers need fictload "
-                         "and the same file system paths")
+                    help="run on a Dask cluster (tcp://host:port; needs the sweep extra: "
+                         "pip install 'fictload[sweep]'); workers need fictload and the same "
+                         "file system paths")
     sw.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sw.add_argument("--no-check", action="store_true",
@@ -292,9 +281,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     Raises:
         FictloadError: Bad input (the CLI maps it to exit code 2).
     """
+    if args.scheduler:
+        require_extra("sweep", "fictload sweep --scheduler")
     from .sweep import case_label, run_sweep
 
-    result = run_sweep(_task_path(args.task), args.set, args.output, workers=args.workers,
+    result = run_sweep(resolve_task(args.task), args.set, args.output, workers=args.workers,
                        scheduler=args.scheduler, solver=args.solver,
                        plots=not args.no_plots, progress=not args.quiet,
                        combine="zip" if args.zip else "product",
@@ -314,13 +305,26 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def cmd_models(args: argparse.Namespace) -> int:
-    from .models.bundled import bundled_models, description
-    from .robot.loading import example_robots_dir
+def _listing(names: dict[str, Path]) -> None:
+    """One entry a name: the description's first sentence, whole, wrapped under itself."""
+    import shutil
+    import textwrap
 
+    from .models.bundled import description
+
+    width = max(map(len, names), default=0)
+    columns = max(60, shutil.get_terminal_size((100, 24)).columns)
+    for name, path in names.items():
+        text = textwrap.fill(description(path), columns - 1, initial_indent=" " * (width + 4),
+                             subsequent_indent=" " * (width + 4))
+        print(f"  {name:<{width}}  {text.lstrip()}")
+
+
+def cmd_models(args: argparse.Namespace) -> int:
     print("bundled models (give the name wherever a model file is expected):")
-    for name, path in bundled_models().items():
-        print(f"  {name:<12} {description(path)}")
+    _listing(bundled_models())
+    from .names import example_robots_dir
+
     try:
         robots = str(example_robots_dir())
     except FileNotFoundError:
@@ -330,13 +334,8 @@ def cmd_models(args: argparse.Namespace) -> int:
 
 
 def cmd_tasks(args: argparse.Namespace) -> int:
-    from .models.bundled import bundled_tasks, description
-
     print("bundled tasks (give the name wherever a task file is expected):")
-    tasks = bundled_tasks()
-    width = max(map(len, tasks), default=0)
-    for name, path in tasks.items():
-        print(f"  {name:<{width}}  {description(path)}")
+    _listing(bundled_tasks())
     return 0
 
 
@@ -362,6 +361,14 @@ def sample_count(text: str) -> int:
     return value
 
 
+def _required(parser: argparse.ArgumentParser) -> Any:
+    """The parser's "required options" group: argparse lists every option as optional."""
+    for group in parser._action_groups:
+        if group.title == "required options":
+            return group
+    return parser.add_argument_group("required options")
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse, but usage errors are one line like every other fictload error."""
 
@@ -377,6 +384,9 @@ def _add_model_args(parser: argparse.ArgumentParser) -> None:
 
 
 DEFAULT_SAMPLES = 41  # time samples of verify's test motion on a model
+
+FICT_UNLESS = ("required unless the model already records fictitious joints (a URDF written "
+               "by add-fictitious or dh2urdf -f, or a table written by extend)")
 
 FICT_HELP = ("fictitious joints at JOINT: JOINT[:c1,c2,...[:parent|child]] with components "
              "from fx fy fz mx my mz (default: the five constraint components, child side); "
@@ -406,7 +416,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     ext = sub.add_parser("extend", help="insert fictitious joints into a DH table")
     _add_model_args(ext)
-    ext.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    _required(ext).add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                                required=True, help=FICT_HELP)
     ext.add_argument("-o", "--output", help="write the extended table here (YAML or .json); "
                                             "without it, print it")
     ext.set_defaults(func=cmd_extend)
@@ -414,24 +425,28 @@ def build_parser() -> argparse.ArgumentParser:
     conv = sub.add_parser("dh2urdf", help="convert a DH table to URDF")
     _add_model_args(conv)
     conv.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
-    conv.add_argument("-o", "--output", required=True, help="URDF file to write")
+    _required(conv).add_argument("-o", "--output", required=True, help="URDF file to write")
     conv.set_defaults(func=cmd_dh2urdf)
 
     add = sub.add_parser("add-fictitious", help="insert fictitious joints into any URDF")
     add.add_argument("urdf", help="input URDF, or example-robot-data:<path>")
-    add.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    required = _required(add)
+    required.add_argument("--fictitious", "-f", action="append", metavar="SPEC", required=True,
+                          help=FICT_HELP)
+    required.add_argument("-o", "--output", required=True, help="URDF file to write (self-"
+                          "contained: it records its fictitious joints)")
     add.add_argument("--lock", action="append", metavar="JOINT",
                      help="lock this joint at 0 (reduce the model); repeatable")
     add.add_argument("--keep", action="append", metavar="JOINT",
                      help="keep only these joints, lock all others at 0; repeatable")
-    add.add_argument("-o", "--output", required=True, help="URDF file to write")
     add.set_defaults(func=cmd_add_fictitious)
 
     ver = sub.add_parser("verify", help="check constraint loads against independent oracles")
     ver.add_argument("file", help="task file or name; or a model (DH table, URDF, bundled "
                                   "name, example-robot-data:<path>) with --fictitious unless "
                                   "it already has fictitious joints")
-    ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    ver.add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                     help=FICT_HELP + "; " + FICT_UNLESS)
     ver.add_argument("--result", metavar="OUTDIR", help="verify a planned result (fictload "
                                                         "plan's output folder)")
     ver.add_argument("--duration", type=positive_seconds, default=2.0,
@@ -447,7 +462,8 @@ def build_parser() -> argparse.ArgumentParser:
                         epilog="exit codes: 0 optimal, 1 infeasible (phase-1 certificate), "
                                "2 bad input, 3 iteration_limit, 4 error")
     pl.add_argument("task", help="task file (YAML) or a bundled task's name (fictload tasks)")
-    pl.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
+    _required(pl).add_argument("-o", "--output", required=True, metavar="OUTDIR",
+                               help="output folder")
     pl.add_argument("--solver", choices=("sqp", "slsqp", "ipopt"),
                     help="override the task's solver")
     pl.add_argument("--quiet", "-q", action="store_true", help="no progress lines")
@@ -456,7 +472,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="skip the static screen (zero acceleration); verdicts are the "
                          "same, a flagged task is always tried dynamically")
     pl.add_argument("--view", action="store_true",
-                    help="also write OUTDIR/view.html, the 3-D view (see fictload view)")
+                    help="also write OUTDIR/view.html, the 3-D view (see fictload view; "
+                         "needs the view extra)")
     pl.set_defaults(func=cmd_plan)
 
     ch = sub.add_parser("check", help="static screen of a task along its path (zero "
@@ -503,6 +520,7 @@ def _add_export_osim_parser(sub) -> None:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    require_extra("view", "fictload view")
     from .view import write_view
 
     outdir = Path(args.outdir)
@@ -515,7 +533,8 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def _add_view_parser(sub) -> None:
-    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file")
+    view = sub.add_parser("view", help="3-D view of a result: one self-contained HTML file "
+                                       "(needs pip install 'fictload[view]')")
     view.add_argument("outdir", help="output folder of fictload plan or fictload loads")
     view.add_argument("-o", "--output", help="HTML file to write (default OUTDIR/view.html)")
     view.set_defaults(func=cmd_view)
@@ -527,15 +546,21 @@ def cmd_loads(args: argparse.Namespace) -> int:
     from .robot.loading import load_models
 
     requests = _requests(args.fictitious)
-    if not requests:
-        raise UsageError("loads needs at least one --fictitious JOINT[:components[:side]]")
     out = Path(args.output)
     check_writable(out, folder=out.suffix.lower() != ".csv")
-    extended, original = load_models(_model_path(args.model), requests, gravity=args.gravity)
+    if args.view and out.suffix.lower() != ".csv":
+        require_extra("view", "fictload loads --view")
+    path = resolve_model(args.model)
+    extended, original = load_models(path, requests, gravity=args.gravity)
+    if not extended.fictitious:
+        raise UsageError(f"{args.model}: no fictitious joints to measure the loads with; give "
+                         "--fictitious JOINT[:components[:side]] (or a URDF written by "
+                         "add-fictitious)")
     real = [extended.names[i] for i in extended.real_indices]
     recording = read_motion(args.motion, real, revolute_mask(extended, real))
     loads = read_loads(args.loads) if args.loads else ()
-    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing)
+    result = motion_loads(extended, original, recording, loads, smoothing=args.smoothing,
+                          strict=args.strict)
     print(f"motion: {len(recording.times)} samples over {result.duration:g} s from "
           f"{args.motion}; {result.profiles.method}")
     if out.suffix.lower() == ".csv":
@@ -562,11 +587,17 @@ def _add_loads_parser(sub) -> None:
     lo = sub.add_parser("loads", help="constraint loads along a recorded motion (CSV)")
     lo.add_argument("model", help="DH table, URDF, a bundled model's name, or "
                                   "example-robot-data:<path>")
-    lo.add_argument("--motion", required=True, metavar="FILE",
-                    help="CSV: t and one column per real joint (<joint> or q:<joint>) "
-                         "[rad or m], optional qd:<joint>, qdd:<joint>; or an OpenSim "
-                         ".mot/.sto (coordinates named as the joints, inDegrees honoured)")
-    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC", help=FICT_HELP)
+    required = _required(lo)
+    required.add_argument("--motion", required=True, metavar="FILE",
+                          help="CSV: t and one column per real joint (<joint> or q:<joint>) "
+                               "[rad or m], optional qd:<joint>, qdd:<joint>; or an OpenSim "
+                               ".mot/.sto (coordinates named as the joints, inDegrees "
+                               "honoured)")
+    lo.add_argument("--fictitious", "-f", action="append", metavar="SPEC",
+                    help=FICT_HELP + "; " + FICT_UNLESS)
+    lo.add_argument("--strict", action="store_true",
+                    help="a recorded value outside its joint's limits is an error (default: "
+                         "a warning naming the joint, time and value)")
     lo.add_argument("--loads", metavar="YAML",
                     help="external loads: a YAML file with 'loads:' as in a task file")
     lo.add_argument("--smoothing", type=float, metavar="LAMBDA",
@@ -575,11 +606,12 @@ def _add_loads_parser(sub) -> None:
                          "default: chosen by generalised cross-validation; 0 interpolates)")
     lo.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
                     help="gravity [m/s^2] (default: the table's; URDF: 0 0 -9.81)")
-    lo.add_argument("-o", "--output", required=True,
-                    help="a .csv file (torques, loads and their split at the recorded times) "
-                         "or an output folder like fictload plan's")
+    required.add_argument("-o", "--output", required=True,
+                          help="a .csv file (torques, loads and their split at the recorded "
+                               "times) or an output folder like fictload plan's")
     lo.add_argument("--no-plots", action="store_true", help="folder output: skip the figures")
-    lo.add_argument("--view", action="store_true", help="folder output: also write view.html")
+    lo.add_argument("--view", action="store_true", help="folder output: also write view.html "
+                                                        "(needs the view extra)")
     lo.add_argument("--verify", action="store_true",
                     help="run fictload verify's independent checks on the motion")
     lo.add_argument("--samples", type=int, default=41, help="verification samples (41)")

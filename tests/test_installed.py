@@ -6,14 +6,13 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
 import pytest
-from helpers import ROOT
+from helpers import copy_sources
 
 from fictload.cli import main
 
@@ -69,30 +68,27 @@ def test_example_robot_data_where_a_urdf_is_expected(tmp_path):
     assert verified.returncode == 0, verified.stdout + verified.stderr
     missing = fictload(None, "show", "example-robot-data:double_pendulum.urdf", cwd=tmp_path)
     assert missing.returncode == 2 and "robots folder" in missing.stderr
-    assert "did you mean 'double_pendulum_description/urdf/double_pendulum" in missing.stderr
+    assert ("did you mean 'example-robot-data:double_pendulum_description/urdf/double_pendulum"
+            in missing.stderr)
 
 
 @pytest.mark.slow
 def test_pip_install_into_a_fresh_venv(tmp_path):
     """``pip install .`` of a copy of the sources (as a fresh checkout), run elsewhere."""
-    source = tmp_path / "src"
-    source.mkdir()
-    for name in ("pyproject.toml", "README.md"):
-        shutil.copy(ROOT / name, source / name)
-    shutil.copytree(ROOT / "fictload", source / "fictload",
-                    ignore=shutil.ignore_patterns("__pycache__"))
+    source = copy_sources(tmp_path / "src")
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = str(venv / "bin" / "python")
-    # The dependencies come from this environment (no downloads of pin etc.); fictload
-    # itself is built and installed from the copy.
+    # fictload itself is built and installed from the copy; then the dependencies come from
+    # this environment (no downloads of pin etc.). In that order: with the .pth first, the
+    # build would see this environment's setuptools instead of its isolated one.
+    subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", str(source)],
+                   check=True, timeout=600)
     purelib = subprocess.run([python, "-c", "import sysconfig; print(sysconfig.get_paths()"
                               "['purelib'])"], capture_output=True, text=True,
                              check=True).stdout.strip()
     ours = sysconfig.get_paths()["purelib"]
     Path(purelib, "deps.pth").write_text(f"import site; site.addsitedir({ours!r})\n")
-    subprocess.run([python, "-m", "pip", "install", "--quiet", "--no-deps", str(source)],
-                   check=True, timeout=600)
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
     where = subprocess.run([python, "-c", "import fictload; print(fictload.__file__)"],
