@@ -5,7 +5,7 @@ Exit codes: 0 on success, 2 on bad input (one line on stderr, no output file wri
 ``fictload plan`` also tells its verdict: 0 ``optimal``, 1 ``infeasible`` (a phase-1
 certificate), 3 ``iteration_limit``, 4 ``error`` (the solver broke down and no phase-1 could
 classify the task); ``fictload check`` exits 1 when the static screen flags the task;
-``fictload sweep`` exits 1 when any case is not optimal.
+``fictload sweep`` exits 1 when any case is not optimal, 3 when it stopped part way.
 """
 
 from __future__ import annotations
@@ -257,13 +257,23 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
 
 def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
     """Add the ``sweep`` command to the ``fictload`` subparsers; returns its parser."""
+    from .sweep.cluster import CONNECT_TIMEOUT, RETRIES, WAIT_WORKERS
+
     sw = sub.add_parser(
         "sweep", help="plan a task for many parameter values, in parallel",
-        description="Plan TASK once per case (combination of --set values) in parallel "
-                    "processes or on a Dask cluster. Writes OUTDIR/case_XXX/ (the plan "
-                    "outputs), cases.json, summary.csv and sweep.png. Exit 0 if every "
-                    "case is optimal, 1 otherwise, 2 on bad input.",
-        epilog=SUMMARY_HELP)
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Plan TASK once per case (combination of --set values) in this process, "
+                    "on local worker processes or on a Dask cluster. Each case's outputs "
+                    "come back as data and this process alone writes OUTDIR: case_XXX/ (the "
+                    "plan outputs, written atomically), cases.json, summary.csv, sweep.png. "
+                    "A rerun into the same OUTDIR skips the finished cases.",
+        epilog=f"{SUMMARY_HELP}\n\nexit codes: 0 every case optimal, 1 some case not "
+               "optimal, 2 bad input or a cluster unusable before anything ran (nothing "
+               "written), 3 the sweep stopped part way (all workers or the scheduler lost; "
+               "finished cases kept, rerun to resume), 130 interrupted (partial "
+               f"summary.csv, unfinished cases 'not run').\n\nDeadlines: connect "
+               f"{CONNECT_TIMEOUT:g} s; a case whose workers died is retried {RETRIES} times "
+               "(retries) before it counts as error.")
     sw.add_argument("task", help="task file (YAML) or a bundled task's name")
     sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
                     help="sweep a task field: PATH like loads[0].force[0], duration, "
@@ -273,10 +283,16 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
                     help="pair the --set lists element by element instead of the product")
     sw.add_argument("-o", "--output", required=True, metavar="OUTDIR", help="output folder")
     sw.add_argument("--workers", "-j", type=int, metavar="N",
-                    help="local worker processes (default: CPU count; 1: in this process)")
+                    help="local worker processes, long-lived (default: CPU count; 1: in this "
+                         "process); not with --scheduler")
     sw.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run on a Dask cluster (tcp://host:port); workers need fictload "
-                         "and the same file system paths")
+                    help="run on an existing Dask cluster (tcp://host:port); the workers "
+                         "need the same fictload, no shared file system")
+    sw.add_argument("--wait-workers", type=float, default=WAIT_WORKERS, metavar="SECONDS",
+                    help="deadline for a first worker, and to get one back when all are "
+                         f"lost (default {WAIT_WORKERS:g})")
+    sw.add_argument("--force", action="store_true",
+                    help="replace the case folders of a different sweep in OUTDIR")
     sw.add_argument("--solver", choices=("sqp", "slsqp"), help="override the task's solver")
     sw.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     sw.add_argument("--no-check", action="store_true",
@@ -287,18 +303,25 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run ``fictload sweep``; returns 0 (all optimal) or 1 (some not).
+    """Run ``fictload sweep``; returns 0 (all optimal), 1 (some not) or 3 (stopped).
 
     Raises:
         FictloadError: Bad input (the CLI maps it to exit code 2).
     """
+    from .exceptions import SweepStopped
     from .sweep import case_label, run_sweep
 
-    result = run_sweep(_task_path(args.task), args.set, args.output, workers=args.workers,
-                       scheduler=args.scheduler, solver=args.solver,
-                       plots=not args.no_plots, progress=not args.quiet,
-                       combine="zip" if args.zip else "product",
-                       check_first=not args.no_check)
+    try:
+        result = run_sweep(_task_path(args.task), args.set, args.output,
+                           workers=args.workers, scheduler=args.scheduler,
+                           solver=args.solver, plots=not args.no_plots,
+                           progress=not args.quiet, combine="zip" if args.zip else "product",
+                           check_first=not args.no_check, force=args.force,
+                           wait_workers=args.wait_workers,
+                           log=lambda line: print(line, file=sys.stderr, flush=True))
+    except SweepStopped as exc:
+        print(f"fictload: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        return 3
     for row in result.failed:
         error = " ".join(str(row["error"]).split())
         if not error.startswith(row["status"]):
@@ -307,10 +330,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     counts: dict[str, int] = {}
     for row in result.rows:
         counts[row["status"]] = counts.get(row["status"], 0) + 1
+    kept = f", {len(result.resumed)} of them from an earlier run" if result.resumed else ""
     print(f"{len(result.rows)} cases: " + ", ".join(f"{n} {s}" for s, n in counts.items())
           + f"; wrote {result.summary_csv}, {result.cases_json}"
-          + (f", {result.plot}" if result.plot else "") + f" and {len(result.rows)} case "
-          f"folders in {result.outdir}")
+          + (f", {result.plot}" if result.plot else "") + f"; {len(result.folders)} case "
+          f"folders in {result.outdir}{kept}")
     return result.exit_code
 
 

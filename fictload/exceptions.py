@@ -123,3 +123,20 @@ class UsageError(FictloadError):
 
 class SweepError(FictloadError):
     """A sweep cannot run: bad output folder, unreachable scheduler, bad options."""
+
+
+class SweepStopped(SweepError):
+    """A sweep that had started stopped part way: every worker lost, or the scheduler.
+
+    The finished cases are kept in OUTDIR with a partial ``summary.csv`` (the others
+    ``not run``); rerunning the same command resumes. ``fictload sweep`` exits 3.
+
+    Attributes:
+        finished: Cases finished (this run and earlier ones).
+        total: Cases of the sweep.
+    """
+
+    def __init__(self, message: str, *, finished: int = 0, total: int = 0) -> None:
+        super().__init__(message)
+        self.finished = finished
+        self.total = total

@@ -25,18 +25,40 @@ before anything runs or is written; so are OUTDIR's writability and, with
 ``--scheduler``, the address and the connection to the scheduler. Relative paths inside the
 task (``model``) stay relative to the original task file.
 
-**Running.** Cases run in local processes (``concurrent.futures.ProcessPoolExecutor``,
-``spawn`` start method, ``--workers`` default ``os.cpu_count()``; ``--workers 1`` runs
-in this process), or on a Dask cluster with ``--scheduler tcp://host:port``. Both call
-the same top-level function :func:`run_case`. On a cluster every worker must have
-fictload installed and see the model files and ``OUTDIR`` at the same absolute paths
-(a shared file system); run workers with one thread each (``--nthreads 1``).
+**Running.** ``--workers 1`` runs the cases one by one in this process (no Dask
+needed); ``--workers N`` starts a Dask ``LocalCluster`` of N long-lived worker processes
+(one thread each, on 127.0.0.1), so imports and setup are paid once per worker; default
+``os.cpu_count()``. ``--scheduler tcp://host:port`` uses an existing Dask cluster. Both
+Dask modes need the ``sweep`` extra (``pip install 'fictload[sweep]'``).
 
-A case that raises, or whose status is not ``optimal``, is listed in the summary with
-its status and message; the command then exits 1 (0 if every case is optimal, 2 on bad
-input).
+**What travels.** Each case carries its task mapping and the model file's content to the
+worker, which plans it in a temporary folder of its own and returns the outputs
+(``summary.json``, the CSVs, the URDF, the figures) as bytes; this process alone writes
+``OUTDIR``, each case folder atomically (a hidden temporary folder renamed into place,
+the completion marker ``sweep_case.json`` inside). Workers need fictload (the same
+version: checked), no shared file system; nothing appears in OUTDIR after the command
+exits.
+
+**Deadlines.** Connecting to the scheduler (``CONNECT_TIMEOUT`` = 10 s, whatever listens
+there), waiting for a first worker (``--wait-workers``, 60 s), and getting a worker back
+when all are lost (the same deadline) all fail with one line. A case whose workers died
+(Dask's ``KilledWorker``) is resubmitted ``RETRIES`` = 2 times before it counts as
+``error``.
+
+**Resuming.** ``cases.json`` records the sweep's key (task, swept values, options, model
+contents). Rerunning the same sweep into the same OUTDIR skips the finished cases (a line
+says how many) and removes stale folders (unfinished case folders, temporary folders);
+an OUTDIR of a different sweep is refused unless ``--force``. An interrupt or a lost
+cluster writes a partial ``summary.csv`` in which the unfinished cases are ``not run``.
+
+**Exit codes.** 0 every case optimal; 1 some case not optimal (its status and message in
+the summary); 2 bad input, or a cluster unusable before anything ran (address, nothing or
+not a scheduler there, no workers, another fictload version), nothing written; 3 the
+sweep stopped part way (all workers or the scheduler lost), finished cases kept; 130
+interrupted (partial summary written).
 """
 
+from .cluster import CONNECT_TIMEOUT, RETRIES, WAIT_WORKERS
 from .grammar import (
     COMBINE,
     SweepParameter,
@@ -48,11 +70,17 @@ from .grammar import (
     set_path,
 )
 from .report import SUMMARY_HELP, plot_sweep, summary_table, sweep_figure
-from .run import SweepResult, case_folder, run_case, run_sweep, validate_cases
+from .run import NOT_RUN, SweepResult, run_case, run_sweep, validate_cases
+from .store import MARKER, case_folder
 
 __all__ = [
     "COMBINE",
+    "CONNECT_TIMEOUT",
+    "MARKER",
+    "NOT_RUN",
+    "RETRIES",
     "SUMMARY_HELP",
+    "WAIT_WORKERS",
     "SweepParameter",
     "SweepResult",
     "case_folder",
