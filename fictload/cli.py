@@ -288,6 +288,9 @@ def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDRESS",
                     help="run on an existing Dask cluster (tcp://host:port); the workers "
                          "need the same fictload, no shared file system")
+    sw.add_argument("--connect-timeout", type=float, default=CONNECT_TIMEOUT, metavar="SECONDS",
+                    help="deadline to reach the scheduler and hear it answer as one, "
+                         f"whatever listens at the address (default {CONNECT_TIMEOUT:g})")
     sw.add_argument("--wait-workers", type=float, default=WAIT_WORKERS, metavar="SECONDS",
                     help="deadline for a first worker, and to get one back when all are "
                          f"lost (default {WAIT_WORKERS:g})")
@@ -318,6 +321,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                            progress=not args.quiet, combine="zip" if args.zip else "product",
                            check_first=not args.no_check, force=args.force,
                            wait_workers=args.wait_workers,
+                           connect_timeout=args.connect_timeout,
                            log=lambda line: print(line, file=sys.stderr, flush=True))
     except SweepStopped as exc:
         print(f"fictload: error: {' '.join(str(exc).split())}", file=sys.stderr)

@@ -194,14 +194,11 @@ def test_class5_verify_uses_the_tasks_samples_and_says_so(tmp_path, capsys):
     ("127.0.0.1:1", "cannot connect to the Dask scheduler"),  # host:port means tcp
     ("tcp://127.0.0.1", "expected an address like"),
 ])
-def test_class6_scheduler_errors_leave_nothing(tmp_path, capfd, monkeypatch, address, needle):
-    import fictload.sweep.run as sweep_run
-
-    monkeypatch.setattr(sweep_run, "CONNECT_TIMEOUT", 1.0)
+def test_class6_scheduler_errors_leave_nothing(tmp_path, capfd, address, needle):
     out = tmp_path / "out"
     started = time.perf_counter()
     code = main(["sweep", str(write_task(tmp_path)), "--set", "duration=2", "-o", str(out),
-                 "--scheduler", address, "--quiet"])
+                 "--scheduler", address, "--quiet", "--connect-timeout", "1"])
     elapsed = time.perf_counter() - started
     err = capfd.readouterr().err
     assert code == 2
@@ -209,6 +206,42 @@ def test_class6_scheduler_errors_leave_nothing(tmp_path, capfd, monkeypatch, add
     assert "Traceback" not in err
     assert not out.exists()
     assert elapsed < 15
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--scheduler", "nonsense"], "--scheduler 'nonsense': expected an address"),
+    (["--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
+     "--workers and --scheduler exclude each other"),
+])
+def test_class6_sweep_options_are_checked_before_the_cases(tmp_path, capfd, extra, needle):
+    """A bad address or --workers with --scheduler is named at once, before the seconds
+    of case validation: here the second case is invalid too, and is not reported."""
+    out = tmp_path / "out"
+    code = main(["sweep", str(write_task(tmp_path)), "--set", "duration=2,-1", "-o",
+                 str(out), "--quiet", *extra])
+    err = capfd.readouterr().err
+    assert code == 2
+    one_line_error(err, needle)
+    assert "case 1" not in err and not out.exists()
+
+
+def test_class6_sweep_without_dask_names_the_extra(tmp_path, capfd, monkeypatch):
+    for name in ("distributed", "dask"):
+        monkeypatch.setitem(sys.modules, name, None)  # import fails as if not installed
+    out = tmp_path / "out"
+    code = main(["sweep", str(write_task(tmp_path)), "--set", "duration=2", "-o", str(out),
+                 "--quiet", "--workers", "2"])
+    assert code == 2
+    one_line_error(capfd.readouterr().err, "need Dask", "pip install 'fictload[sweep]'")
+    assert not out.exists()
+    # without --workers the sweep falls back to this process, and says so
+    code = main(["sweep", str(write_task(tmp_path)), "--set", "duration=2,2.5", "-o",
+                 str(out), "--quiet", "--no-plots"])
+    out_text, err = capfd.readouterr()
+    assert code == 0, err
+    assert "Dask is not installed, running the cases one by one" in err or \
+        (os.cpu_count() or 1) == 1
+    assert "2 cases: 2 optimal" in out_text
 
 
 # ------------------------------------------------------------------ 7. sweep validates fully

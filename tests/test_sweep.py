@@ -1,4 +1,4 @@
-"""Parameter sweeps: --set parsing, case expansion, validation, process pool and Dask runs.
+"""Parameter sweeps: --set parsing, case expansion, validation, local and Dask runs.
 
 The sweeps use a tiny version of the paper's 3R pull (9 samples, 7 control points,
 SLSQP, path tolerance 1 cm) so that each plan takes about a second.
@@ -10,6 +10,7 @@ import argparse
 import csv
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +23,7 @@ from PIL import Image
 from fictload import TaskError
 from fictload.cli import add_sweep_parser, cmd_sweep
 from fictload.sweep import (
+    MARKER,
     SweepParameter,
     case_folder,
     expand_cases,
@@ -73,7 +75,7 @@ def read_summary(path: Path) -> list[dict[str, str]]:
 @pytest.fixture(scope="module")
 def pool_sweep(task_file: Path, tmp_path_factory: pytest.TempPathFactory
                ) -> tuple[int, Path]:
-    """-1, -1000, -10000 N on a process pool of 2 through cmd_sweep."""
+    """-1, -1000, -10000 N on a local cluster of 2 worker processes through cmd_sweep."""
     out = tmp_path_factory.mktemp("pool") / "out"
     code = cmd_sweep(sweep_args([str(task_file), "--set", FORCES, "-o", str(out),
                                  "--workers", "2", "--no-plots", "--quiet"]))
@@ -183,13 +185,36 @@ def test_relative_model_path_stays_relative_to_task(tmp_path: Path) -> None:
         validate_cases(cases, tmp_path, str(task))
 
 
-def test_run_case_reports_exceptions(tmp_path: Path) -> None:
+def test_run_case_reports_exceptions_and_returns_files(tmp_path: Path) -> None:
+    """A case that raises on the worker (here: a model file that is not a DH table)
+    comes back as an ``error`` row with its traceback as the one file; nothing is
+    written outside the worker's temporary folder."""
     data = tiny_task()
-    data["model"] = str(tmp_path / "missing.yaml")
-    row = run_case(4, data, str(tmp_path), str(tmp_path / "case_004"), {"plots": False})
+    before = sorted(tmp_path.iterdir())
+    row = run_case(4, data, ("arm.yaml", b"joints: [oops"), {"plots": False})
     assert row["case"] == 4 and row["status"] == "error"
-    assert "file not found" in row["error"]
-    assert (tmp_path / "case_004" / "error.txt").exists()
+    assert row["error"].startswith(("TableError", "FileError", "TaskError")), row["error"]
+    assert "arm.yaml" in row["error"]
+    assert list(row["files"]) == ["error.txt"]
+    trace = row["files"]["error.txt"].decode()
+    assert trace.startswith("Traceback") and "fictload" in trace
+    assert sorted(tmp_path.iterdir()) == before
+    # a worker of another fictload version refuses the case
+    row = run_case(5, data, None, {"plots": False, "version": "0.0.0-other"})
+    assert row["status"] == "error" and "the client 0.0.0-other" in row["error"]
+
+
+def test_run_case_outputs_travel_as_bytes() -> None:
+    row = run_case(0, tiny_task(), None, {"plots": False})
+    assert row["status"] == "optimal", row["error"]
+    files = row["files"]
+    assert set(files) >= {"summary.json", "model.urdf", "trajectory.csv",
+                          "constraint_loads.csv"}
+    assert json.loads(files["summary.json"])["cost"] == pytest.approx(row["cost"], rel=1e-12)
+    assert b'name="planar3r"' in files["model.urdf"] and b"j2_fict_fx" in files["model.urdf"]
+    header, *lines = files["trajectory.csv"].decode().splitlines()
+    assert header.startswith("t,q:j1,q:j2,") and len(lines) == 9  # the 9 samples
+    assert float(lines[0].split(",")[0]) == 0 and float(lines[-1].split(",")[0]) == 2.0
 
 
 # ------------------------------------------------------------------ running
@@ -219,8 +244,18 @@ def test_pool_sweep_writes_summary_cases_and_folders(pool_sweep: tuple[int, Path
     for c in cases["cases"]:
         summary = json.loads((out / c["folder"] / "summary.json").read_text())
         assert summary["status"] == rows[c["case"]]["status"]
-    assert (out / "case_000" / "trajectory.csv").exists()
+        marker = json.loads((out / c["folder"] / MARKER).read_text())
+        assert marker["key"] == cases["key"] and marker["row"]["case"] == c["case"]
+    with (out / "case_000" / "trajectory.csv").open(newline="") as handle:
+        trajectory = list(csv.DictReader(handle))
+    assert len(trajectory) == 9 and float(trajectory[-1]["t"]) == 2.0
+    summary = json.loads((out / "case_000" / "summary.json").read_text())
+    assert float(rows[0]["cost"]) == pytest.approx(summary["cost"], rel=1e-9)
     assert not (out / "sweep.png").exists()
+    # --workers 2: a local cluster of two long-lived processes, not a process per case
+    workers = {json.loads((out / c["folder"] / MARKER).read_text())["row"]["worker"]
+               for c in cases["cases"]}
+    assert 1 <= len(workers) <= 2 and all(not w.endswith(f":{os.getpid()}") for w in workers)
 
 
 def test_serial_all_optimal_with_plots(task_file: Path, tmp_path: Path,
@@ -231,23 +266,34 @@ def test_serial_all_optimal_with_plots(task_file: Path, tmp_path: Path,
     assert result.plot is not None
     # 3 panels (cost, peak tau, peak constraint force) of 7 x 2.6 in at 110 dpi
     assert png_ink(result.plot, (770, 858)) > 0.01
+    row = result.rows[0]
+    fig = sweep_figure(result.rows, result.parameters)
+    try:  # the figure plots the row's numbers: cost, peak |tau| per joint, peak force
+        cost, tau, force = fig.axes
+        assert [list(line.get_ydata()) for line in cost.get_lines()] == [[row["cost"]]]
+        assert {line.get_label(): line.get_ydata()[0] for line in tau.get_lines()} == \
+            row["peak_tau"]
+        assert [list(line.get_xdata()) for line in force.get_lines()] == [[-1.0]]
+        assert force.get_lines()[0].get_ydata()[0] == row["peak_force"]["j2"]
+    finally:
+        plt.close(fig)
     torques = tmp_path / "out" / "case_000" / "torques.png"
     assert png_ink(torques, Image.open(torques).size) > 0.01
-    assert result.rows[0]["values"] == {"loads[0].force[0]": -1}
+    assert row["values"] == {"loads[0].force[0]": -1}
 
 
-def test_dask_cluster_gives_the_same_results(task_file: Path, tmp_path: Path,
-                                             pool_sweep: tuple[int, Path]) -> None:
-    distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster:
-        result = run_sweep(task_file, [FORCES], tmp_path / "out",
-                           scheduler=cluster.scheduler_address, plots=False, progress=False)
+def test_this_process_gives_the_local_clusters_results(task_file: Path, tmp_path: Path,
+                                                       pool_sweep: tuple[int, Path]) -> None:
+    """--workers 1 (no Dask, in this process) and the local cluster of 2 agree to 1e-9.
+    (A remote cluster's results: tests/test_sweep_cluster.py.)"""
+    result = run_sweep(task_file, [FORCES], tmp_path / "out", workers=1, plots=False,
+                       progress=False)
     assert result.exit_code == 1
     assert [r["case"] for r in result.failed] == [2]
     pool = read_summary(pool_sweep[1] / "summary.csv")
-    dask = read_summary(result.summary_csv)
-    for a, b in zip(pool, dask, strict=True):
+    serial = read_summary(result.summary_csv)
+    assert len(result.folders) == 3  # counted in OUTDIR, not assumed
+    for a, b in zip(pool, serial, strict=True):
         assert a["status"] == b["status"]
         for key in ("cost", "peak_tau:j1", "peak_force:j2", "margin"):
             if a[key]:

@@ -80,10 +80,10 @@ def probe(address: str, timeout: float) -> None:
                          f"within {timeout:g} s (is a scheduler running there, and is this "
                          "its port — 8786 by default, not the dashboard's 8787?)") from None
     except Exception as exc:  # OSError, CommClosedError, a handshake that is not Dask's
-        seconds = time.monotonic() - started
-        raise SweepError(f"cannot connect to the Dask scheduler {address}: "
-                         f"{' '.join(str(exc).split()) or type(exc).__name__} "
-                         f"(after {seconds:.1f} s)") from None
+        text = " ".join(str(exc).split()) or type(exc).__name__
+        if " after " not in text:
+            text += f" (after {time.monotonic() - started:.1f} s)"
+        raise SweepError(f"cannot connect to the Dask scheduler {address}: {text}") from None
     if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
         raise SweepError(f"cannot connect to the Dask scheduler {address}: it answers, but "
                          "not as a Dask scheduler")

@@ -332,10 +332,65 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         raise SweepError(f"solver: expected sqp or slsqp, got {solver!r}")
     if workers is not None and workers < 1:
         raise SweepError(f"workers: expected an integer >= 1, got {workers}")
-    if not wait_workers > 0:
-        raise SweepError(f"--wait-workers: expected seconds > 0, got {wait_workers}")
+    for name, seconds in (("--wait-workers", wait_workers),
+                          ("--connect-timeout", connect_timeout)):
+        if seconds is not None and not seconds > 0:
+            raise SweepError(f"{name}: expected seconds > 0, got {seconds}")
     if (workers or 1) > 1 or scheduler is not None:
         import_distributed()
+    # The cluster next, so that its problems show in seconds (and before OUTDIR exists).
+    client = connect(scheduler, connect_timeout) if scheduler is not None else None
+    cluster = None
+    try:
+        if client is not None:
+            say(f"sweep: {wait_for_workers(client, wait_workers)}")
+        sweep = _prepare(task_path, sets, outdir, solver, plots, progress, combine,
+                         check_first, force)
+        if sweep.todo and client is None:
+            count = min(workers or os.cpu_count() or 1, len(sweep.todo))
+            if count > 1 and workers is None:
+                try:
+                    import_distributed()
+                except SweepError:
+                    say(f"sweep: Dask is not installed, running the cases one by one in "
+                        f"this process ({EXTRA} for parallel workers)")
+                    count = 1
+            if count > 1:
+                say(f"sweep: starting {count} local worker processes")
+                cluster = local_cluster(count)
+                client = connect(cluster)
+                say(f"sweep: {wait_for_workers(client, wait_workers)}")
+        return _execute(sweep, client, wait_workers, say, started)
+    finally:
+        _close(client, cluster)
+
+
+@dataclass(frozen=True)
+class _Sweep:
+    """A validated sweep, ready to run: what :func:`run_sweep` passes on."""
+
+    task_path: Path
+    params: tuple[SweepParameter, ...]
+    cases: list[tuple[dict[str, Any], dict[str, Any]]]
+    models: list[tuple[str, bytes]]
+    outdir: Path
+    folders: list[str]
+    key: str
+    options: dict[str, Any]
+    combine: str
+    force: bool
+    plots: bool
+    progress: bool
+    finished: Mapping[int, dict[str, Any]]
+    todo: list[int]
+
+
+def _prepare(task_path: str | Path, sets: Sequence[str | SweepParameter],
+             outdir: str | Path, solver: str | None, plots: bool, progress: bool,
+             combine: str, check_first: bool, force: bool) -> _Sweep:
+    """Read, expand and validate the cases; check OUTDIR (changing nothing)."""
+    from .. import __version__
+
     task_path = Path(task_path)
     try:
         data = read_structured_file(task_path)
@@ -351,75 +406,60 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         print(f"sweep: validating {len(cases)} cases (fields, model, transcription, reach)",
               file=sys.stderr, flush=True)
     models = _read_models(validate_cases(cases, base, str(task_path)))
-
     outdir = Path(outdir)
     try:
         check_writable(outdir, folder=True)
     except FileError as exc:
         raise SweepError(str(exc), source=exc.source) from None
     folders = [case_folder(i, len(cases)) for i in range(len(cases))]
-    from .. import __version__
-
     options = {"solver": solver, "plots": plots, "check_first": check_first,
                "source": str(task_path), "version": __version__}
     key = sweep_key({"task": data, "combine": combine, "options": {
         k: options[k] for k in ("solver", "plots", "check_first")},
         "parameters": [[p.path, list(p.values)] for p in params],
         "models": [hashlib.sha256(content).hexdigest() for _, content in models]})
-    # Refuse another sweep's OUTDIR before connecting, and change nothing until connected.
+    # Refuse another sweep's OUTDIR now; change nothing until the workers are there.
     found = prepare_outdir(outdir, key, folders, force, apply=False)
-    todo = [i for i in range(len(cases)) if i not in found.finished]
+    return _Sweep(task_path=task_path, params=params, cases=cases, models=models,
+                  outdir=outdir, folders=folders, key=key, options=options,
+                  combine=combine, force=force, plots=plots, progress=progress,
+                  finished=found.finished,
+                  todo=[i for i in range(len(cases)) if i not in found.finished])
 
-    client = cluster = None
-    if todo:
-        count = min(workers or os.cpu_count() or 1, len(todo))
-        if scheduler is None and count > 1 and workers is None:
-            try:
-                import_distributed()
-            except SweepError:
-                say(f"sweep: Dask is not installed, running the cases one by one in this "
-                    f"process ({EXTRA} for parallel workers)")
-                count = 1
-        if scheduler is not None:
-            client = connect(scheduler, connect_timeout)
-        elif count > 1:
-            say(f"sweep: starting {count} local worker processes")
-            cluster = local_cluster(count)
-            client = connect(cluster)
-        if client is not None:
-            try:
-                say(f"sweep: {wait_for_workers(client, wait_workers)}")
-            except BaseException:
-                _close(client, cluster)
-                raise
+
+def _execute(sweep: _Sweep, client: Any, wait_workers: float, say: Callable[[str], None],
+             started: float) -> SweepResult:
+    """Clean OUTDIR, run the unfinished cases, write each as it comes back, summarise."""
+    from .. import __version__
+
+    outdir, cases, folders, params = sweep.outdir, sweep.cases, sweep.folders, sweep.params
+    found = prepare_outdir(outdir, sweep.key, folders, sweep.force)
     rows: dict[int, dict[str, Any]] = dict(found.finished)
-    written: list[int] = []
-    try:
-        found = prepare_outdir(outdir, key, folders, force)
-        if found.replaced:
-            say(f"sweep: --force: replaced the case folders of another sweep in {outdir}")
-        if found.removed:
-            say(f"sweep: removed {len(found.removed)} stale folders from {outdir}: "
-                f"{', '.join(found.removed[:5])}{' ...' if len(found.removed) > 5 else ''}")
-        if found.finished:
-            say(f"sweep: resuming: {len(found.finished)} of {len(cases)} cases already "
-                f"finished in {outdir}, skipped; "
-                + (f"running the other {len(todo)}" if todo else "nothing left to run"))
-        cases_json = write_cases_json(outdir, {
-            "task": str(task_path.resolve()), "key": key, "fictload": __version__,
-            "combine": combine, "parameters": [p.path for p in params],
-            "cases": [{"case": i, "folder": folders[i], "values": values}
-                      for i, (values, _) in enumerate(cases)]})
-        jobs = [(i, cases[i][1], models[i], options) for i in todo]
-        from tqdm import tqdm
+    todo = [i for i in range(len(cases)) if i not in found.finished]
+    if found.replaced:
+        say(f"sweep: --force: replaced the case folders of another sweep in {outdir}")
+    if found.removed:
+        say(f"sweep: removed {len(found.removed)} stale folders from {outdir}: "
+            f"{', '.join(found.removed[:5])}{' ...' if len(found.removed) > 5 else ''}")
+    if found.finished:
+        say(f"sweep: resuming: {len(found.finished)} of {len(cases)} cases already "
+            f"finished in {outdir}, skipped; "
+            + (f"running the other {len(todo)}" if todo else "nothing left to run"))
+    cases_json = write_cases_json(outdir, {
+        "task": str(sweep.task_path.resolve()), "key": sweep.key, "fictload": __version__,
+        "combine": sweep.combine, "parameters": [p.path for p in params],
+        "cases": [{"case": i, "folder": folders[i], "values": values}
+                  for i, (values, _) in enumerate(cases)]})
+    jobs = [(i, cases[i][1], sweep.models[i], sweep.options) for i in todo]
+    from tqdm import tqdm
 
+    try:
         with tqdm(total=len(cases), initial=len(found.finished), desc="sweep", unit="case",
-                  file=sys.stderr, disable=not progress, dynamic_ncols=True) as bar:
+                  file=sys.stderr, disable=not sweep.progress, dynamic_ncols=True) as bar:
             def done(index: int, row: dict[str, Any]) -> None:
                 files = row.pop("files", None) or {}
-                write_case(outdir, folders[index], key, row, files)
+                write_case(outdir, folders[index], sweep.key, row, files)
                 rows[index] = row
-                written.append(index)
                 bar.update(1)
                 bad = sum(r["status"] != "optimal" for r in rows.values())
                 bar.set_postfix_str(f"{bad} not optimal" if bad else "all optimal")
@@ -429,27 +469,22 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
             else:
                 _run_serially(jobs, done)
     except (KeyboardInterrupt, SweepStopped) as exc:
-        partial = _ordered(cases, folders, rows)
-        if (outdir / "cases.json").exists():
-            write_summary(outdir / "summary.csv", summary_table(partial, params))
-            where = f"{outdir / 'summary.csv'} ({len(rows)} finished, " \
-                    f"{len(cases) - len(rows)} {NOT_RUN}); rerun the same command to resume"
-        else:
-            where = "nothing written"
+        write_summary(outdir / "summary.csv", summary_table(_ordered(cases, folders, rows),
+                                                            params))
+        where = (f"{outdir / 'summary.csv'} ({len(rows)} finished, "
+                 f"{len(cases) - len(rows)} {NOT_RUN}); rerun the same command to resume")
         if isinstance(exc, SweepStopped):
             raise SweepStopped(f"{exc}; kept the {len(rows)} of {len(cases)} finished "
                                f"cases, partial summary {where}", finished=len(rows),
                                total=len(cases)) from None
         say(f"sweep: interrupted; partial summary {where}")
         raise
-    finally:
-        _close(client, cluster)
 
     ordered = _ordered(cases, folders, rows)
     summary_csv = write_summary(outdir / "summary.csv", summary_table(ordered, params))
     files = [cases_json, summary_csv]
     plot = None
-    if plots:
+    if sweep.plots:
         plot = plot_sweep(ordered, params, outdir / "sweep.png")
         files.append(plot)
     return SweepResult(parameters=params, rows=tuple(ordered),
