@@ -20,7 +20,7 @@ import yaml
 from helpers import TASKS, png_ink
 from PIL import Image
 
-from fictload import TaskError
+from fictload import SweepError, TaskError
 from fictload.cli import add_sweep_parser, cmd_sweep
 from fictload.sweep import (
     MARKER,
@@ -300,6 +300,76 @@ def test_this_process_gives_the_local_clusters_results(task_file: Path, tmp_path
                 assert math.isclose(float(a[key]), float(b[key]), rel_tol=1e-9), key
             else:
                 assert b[key] == ""
+
+
+def test_rerun_skips_finished_cases_and_cleans_stale_folders(
+        task_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    argv = [str(task_file), "--set", "loads[0].force[0]=-1,-10", "-o", str(out),
+            "--workers", "1", "--no-plots", "--quiet"]
+    assert cmd_sweep(sweep_args(argv)) == 0
+    capsys.readouterr()
+    marks = {c: (out / c / MARKER).stat().st_mtime_ns for c in ("case_000", "case_001")}
+    # the same sweep again: nothing recomputed, and a line says so
+    assert cmd_sweep(sweep_args(argv)) == 0
+    stdout, err = capsys.readouterr()
+    assert "resuming: 2 of 2 cases already finished" in err and "nothing left to run" in err
+    assert "2 case folders in" in stdout and "2 of them from an earlier run" in stdout
+    assert {c: (out / c / MARKER).stat().st_mtime_ns for c in marks} == marks
+    # an unfinished case folder (no marker), a stray case folder and a temporary folder
+    (out / "case_001" / MARKER).unlink()
+    (out / "case_007").mkdir()
+    (out / ".case_001.abc.tmp").mkdir()
+    (out / "notes.txt").write_text("mine")
+    assert cmd_sweep(sweep_args(argv)) == 0
+    _, err = capsys.readouterr()
+    assert "removed 3 stale folders" in err and "case_007" in err and ".case_001.abc" in err
+    assert "resuming: 1 of 2 cases already finished" in err
+    assert (out / "case_000" / MARKER).stat().st_mtime_ns == marks["case_000"]
+    assert (out / "case_001" / MARKER).exists() and not (out / "case_007").exists()
+    assert (out / "notes.txt").read_text() == "mine"  # not ours: left alone
+    assert [r["status"] for r in read_summary(out / "summary.csv")] == ["optimal"] * 2
+    # another sweep into the same folder: refused, unless --force
+    other = [*argv[:2], "loads[0].force[0]=-1,-20", *argv[3:]]
+    with pytest.raises(SweepError, match=r"holds a different sweep .*--force"):
+        cmd_sweep(sweep_args(other))
+    assert (out / "case_001" / MARKER).exists()  # refused before anything changed
+    assert cmd_sweep(sweep_args([*other, "--force"])) == 0
+    _, err = capsys.readouterr()
+    assert "--force: replaced the case folders of another sweep" in err
+    rows = read_summary(out / "summary.csv")
+    assert [r["loads[0].force[0]"] for r in rows] == ["-1", "-20"]
+    assert (out / "case_000" / MARKER).stat().st_mtime_ns != marks["case_000"]
+
+
+def test_interrupt_writes_a_partial_summary(task_file: Path, tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """Ctrl-C after the first case (in this process): the finished case is kept, the
+    summary marks the others ``not run``, and the rerun runs only those."""
+    import fictload.sweep.run as sweep_run
+
+    calls = []
+    real = sweep_run.run_case
+
+    def interrupted_after_one(*job: Any) -> dict[str, Any]:
+        calls.append(job[0])
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*job)
+
+    monkeypatch.setattr(sweep_run, "run_case", interrupted_after_one)
+    out = tmp_path / "out"
+    sets = ["loads[0].force[0]=-1,-10,-100"]
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(task_file, sets, out, workers=1, plots=False, progress=False)
+    rows = read_summary(out / "summary.csv")
+    assert [r["status"] for r in rows] == ["optimal", "not run", "not run"]
+    assert rows[1]["cost"] == "" and float(rows[0]["cost"]) > 0
+    assert sorted(p.name for p in out.iterdir()) == ["case_000", "cases.json", "summary.csv"]
+    monkeypatch.setattr(sweep_run, "run_case", real)
+    result = run_sweep(task_file, sets, out, workers=1, plots=False, progress=False)
+    assert result.resumed == (0,) and result.exit_code == 0
+    assert [r["status"] for r in read_summary(out / "summary.csv")] == ["optimal"] * 3
 
 
 def test_plot_sweep_handles_groups_and_failures(tmp_path: Path) -> None:

@@ -98,7 +98,6 @@ def one_error_line(err: str, *needles: str) -> None:
 def cluster(tmp_path: Path) -> Iterator[Cluster]:
     """A scheduler (no workers yet); every process it starts is stopped afterwards."""
     c = Cluster(tmp_path / "cluster")
-    c.root.mkdir()
     try:
         c.start_scheduler()
         yield c
@@ -212,7 +211,6 @@ def test_a_killed_worker_is_retried(tmp_path: Path) -> None:
     KilledWorker, and the sweep resubmits it (retries) instead of calling it an error."""
     c = Cluster(tmp_path / "cluster", env={
         "DASK_DISTRIBUTED__SCHEDULER__ALLOWED_FAILURES": "0"})
-    c.root.mkdir()
     try:
         c.start_scheduler()
         victim, _ = c.start_worker("w0"), c.start_worker("w1")
