@@ -108,6 +108,7 @@ def cluster(tmp_path: Path) -> Iterator[Cluster]:
 # ------------------------------------------------------------------ no shared file system
 
 
+@pytest.mark.slow
 def test_workers_without_the_clients_disk_return_the_results(cluster: Cluster,
                                                               tmp_path: Path) -> None:
     """Workers in other working directories that cannot see the client's folder (the
@@ -121,10 +122,10 @@ def test_workers_without_the_clients_disk_return_the_results(cluster: Cluster,
     done, _ = run_sweep_command(
         sweep_argv(task, out, "--scheduler", cluster.address,
                    sets="loads[0].force[0]=-1,-10000", plots=True), cwd=client_side)
+    rows = summary(out)
+    assert [r["status"] for r in rows] == ["optimal", "infeasible"], rows
     assert done.returncode == 1, done.stderr  # -10000 N is infeasible
     assert "2 workers connected, dashboard at http://127.0.0.1:" in done.stderr
-    rows = summary(out)
-    assert [r["status"] for r in rows] == ["optimal", "infeasible"]
     plan = json.loads((out / "case_000" / "summary.json").read_text())
     assert plan["status"] == "optimal"
     assert float(rows[0]["cost"]) == pytest.approx(plan["cost"], rel=1e-9)
@@ -178,17 +179,32 @@ def test_a_non_dask_listener_fails_within_the_deadline(tmp_path: Path, kind: str
 
 
 def test_connect_deadline_holds_against_a_silent_listener() -> None:
+    """A listener that accepts and never answers: connect() gives up within its deadline
+    (run in a thread, so that a hang fails the test instead of stalling it)."""
     from fictload import SweepError
-    from fictload.sweep.cluster import connect
+    from fictload.sweep.run import connect
+
+    outcome: list[BaseException | object] = []
+
+    def attempt() -> None:
+        try:
+            outcome.append(connect(address, timeout=1.0))
+        except BaseException as exc:
+            outcome.append(exc)
 
     with socket.socket() as listener:
         listener.bind(("127.0.0.1", 0))
         listener.listen()
         address = f"tcp://127.0.0.1:{listener.getsockname()[1]}"
+        thread = threading.Thread(target=attempt, daemon=True)
         started = time.monotonic()
-        with pytest.raises(SweepError, match="no Dask answer within 1 s"):
-            connect(address, timeout=1.0)
-        assert time.monotonic() - started < 3.0
+        thread.start()
+        thread.join(timeout=10)
+        elapsed = time.monotonic() - started
+    assert not thread.is_alive(), "connect() still waiting 10 s after a 1 s deadline"
+    assert elapsed < 3.0
+    assert isinstance(outcome[0], SweepError), outcome
+    assert "no Dask answer within 1 s" in str(outcome[0])
 
 
 def test_no_workers_fails_within_wait_workers(cluster: Cluster, tmp_path: Path) -> None:
@@ -291,8 +307,9 @@ def test_ctrl_c_mid_sweep_then_resume(tmp_path: Path) -> None:
     wait_until(lambda: finished_cases(out) or proc.poll() is not None, RUN_DEADLINE,
                "a first finished case")
     os.killpg(proc.pid, signal.SIGINT)
-    code, _, err = finish(proc, deadline=30)
-    assert code == 130, err
+    code, stdout, err = finish(proc, deadline=30)
+    assert code == 130, f"{stdout}\n{err[-3000:]}"
+    assert "Traceback" not in err  # the workers ignore SIGINT; this process stops them
     assert "interrupted; partial summary" in err
     wait_until(lambda: not group_alive(proc.pid), 15, "the local workers to end")
     before = listing(out)

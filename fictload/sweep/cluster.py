@@ -120,11 +120,23 @@ def local_cluster(workers: int) -> Any:
     on a free port.
     """
     import logging
+    import signal
+    import threading
 
     distributed = import_distributed()
-    return distributed.LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                    host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                    silence_logs=logging.ERROR)
+    # The worker processes inherit an ignored SIGINT: Ctrl-C (sent to the whole process
+    # group) reaches this process alone, which writes the partial summary and then stops
+    # the workers, instead of workers dying mid-case with tracebacks.
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                        processes=True, host="127.0.0.1",
+                                        dashboard_address="127.0.0.1:0",
+                                        silence_logs=logging.ERROR)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def worker_version() -> str:
