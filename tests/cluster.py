@@ -21,9 +21,10 @@ FENCE = Path(__file__).with_name("worker_fence.py")
 class Cluster(LoopbackCluster):
     """:class:`LoopbackCluster` whose workers can be fenced off a folder."""
 
-    def start_worker(self, name: str, fence: Path | None = None) -> subprocess.Popen:
+    def start_worker(self, name: str, fence: Path | None = None,
+                     preload: Path | None = None) -> subprocess.Popen:
         if fence is None:
-            return super().start_worker(name)
+            return super().start_worker(name, preload=preload)
         return super().start_worker(name, preload=FENCE,
                                     env={"FICTLOAD_TEST_FENCE": str(fence)})
 

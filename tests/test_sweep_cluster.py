@@ -61,9 +61,15 @@ def run_sweep_command(argv: list[str], cwd: Path) -> tuple[subprocess.CompletedP
     return done, time.monotonic() - started
 
 
+def _default_sigint() -> None:
+    # A test run started in the background of a shell inherits an ignored SIGINT, and so
+    # would the command; Ctrl-C must reach it as in a terminal.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_sweep(argv: list[str], cwd: Path) -> subprocess.Popen:
     return subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True,
+                            text=True, start_new_session=True, preexec_fn=_default_sigint,
                             env={**os.environ, "OMP_NUM_THREADS": "1"})
 
 
@@ -218,6 +224,18 @@ def test_no_workers_fails_within_wait_workers(cluster: Cluster, tmp_path: Path) 
     assert not out.exists()
 
 
+def test_a_worker_of_another_version_is_refused(cluster: Cluster, tmp_path: Path) -> None:
+    cluster.start_worker("old", preload=Path(__file__).with_name("worker_version.py"))
+    cluster.wait_workers(1)
+    task = write_client_task(tmp_path / "client")
+    out = tmp_path / "client" / "out"
+    done, _ = run_sweep_command(sweep_argv(task, out, "--scheduler", cluster.address),
+                                cwd=tmp_path)
+    assert done.returncode == 2, done.stderr
+    one_error_line(done.stderr, "another fictload version", "has 0.0.0-other")
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------ workers die
 
 
@@ -290,6 +308,29 @@ def test_all_workers_killed_stops_keeps_what_finished_and_resumes(cluster: Clust
     assert f"resuming: {len(kept)} of 8 cases already finished" in err
     assert [r["status"] for r in summary(out)] == ["optimal"] * 8
     assert {k: (out / k / MARKER).stat().st_mtime_ns for k in kept} == marks
+
+
+@pytest.mark.slow
+def test_the_schedulers_loss_stops_at_once_and_keeps_what_finished(cluster: Cluster,
+                                                                   tmp_path: Path) -> None:
+    cluster.start_worker("w0")
+    cluster.wait_workers(1)
+    task = write_client_task(tmp_path / "client")
+    out = tmp_path / "client" / "out"
+    proc = start_sweep(sweep_argv(task, out, "--scheduler", cluster.address), tmp_path)
+    wait_until(lambda: finished_cases(out) or proc.poll() is not None, RUN_DEADLINE,
+               "a first finished case")
+    cluster.kill(cluster.procs[0])  # the scheduler
+    started = time.monotonic()
+    code, _, err = finish(proc, deadline=60)
+    assert time.monotonic() - started < 20
+    assert code == 3, err
+    one_error_line(err, "lost the connection to the Dask scheduler", "partial summary")
+    kept = finished_cases(out)
+    assert [r["status"] for r in summary(out)].count("not run") == 4 - len(kept)
+    before = listing(out)
+    time.sleep(1.0)
+    assert listing(out) == before
 
 
 # ------------------------------------------------------------------ Ctrl-C, then resume

@@ -57,12 +57,13 @@ def _sweep(out: Path, extra: list[str]) -> dict[str, Any]:
     done = subprocess.run(argv, capture_output=True, text=True, timeout=1800,
                           env={**os.environ, "OMP_NUM_THREADS": "1"})
     elapsed = time.perf_counter() - started
-    if done.returncode != 0:
+    if done.returncode not in (0, 1):  # 1: some case not optimal, still a timed sweep
         raise RuntimeError(f"{' '.join(argv)} exited {done.returncode}: {done.stderr}")
     rows = [json.loads(p.read_text())["row"] for p in sorted(out.glob("case_*/sweep_case.json"))]
     if len(rows) != CASES:
         raise RuntimeError(f"{out}: {len(rows)} finished cases, expected {CASES}")
     return {"time_s": elapsed, "plan_s": [r["plan_s"] for r in rows],
+            "statuses": [r["status"] for r in rows],
             "workers_used": len({r["worker"] for r in rows}), "load_before": load,
             "load_after": _load()}
 

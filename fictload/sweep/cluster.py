@@ -251,7 +251,7 @@ def run_on_dask(jobs: Sequence[tuple[Any, ...]], client: Any, task: Callable[...
                     raise SweepStopped(f"all Dask workers lost: none for {wait_workers:g} s "
                                        "(--wait-workers)")
     finally:
-        if pending:
+        if pending and client.status == "running":  # a lost scheduler has nothing to cancel
             try:
                 client.cancel(list(pending), force=True)
             except Exception:  # the scheduler may be gone: nothing left to cancel
