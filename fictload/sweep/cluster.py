@@ -7,9 +7,10 @@ row (see :func:`fictload.sweep.run.run_case`), and the caller writes them.
 
 from __future__ import annotations
 
+import contextlib
 import re
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from ..exceptions import SweepError, SweepStopped
@@ -133,10 +134,32 @@ def local_cluster(workers: int) -> Any:
         return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                         processes=True, host="127.0.0.1",
                                         dashboard_address="127.0.0.1:0",
-                                        silence_logs=logging.ERROR)
+                                        silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
+
+
+@contextlib.contextmanager
+def quiet_dask_logs() -> Iterator[None]:
+    """Silence Dask's and Tornado's log records below CRITICAL in this process while the
+    sweep runs: its reconnect attempts and shutdown tracebacks would bury the sweep's own
+    one-line report of what happened. The levels are restored afterwards."""
+    import logging
+
+    prefixes = ("distributed", "tornado", "asyncio")
+    # Dask's logging configuration sets levels on the child loggers too.
+    names = [name for name in logging.root.manager.loggerDict
+             if name.split(".")[0] in prefixes]
+    loggers = [logging.getLogger(name) for name in {*prefixes, *names}]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.CRITICAL)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)
 
 
 def worker_version() -> str:
@@ -198,6 +221,8 @@ def run_on_dask(jobs: Sequence[tuple[Any, ...]], client: Any, task: Callable[...
         SweepStopped: Every worker lost for ``wait_workers`` seconds, or the scheduler
             lost; the cases not finished are cancelled.
     """
+    from concurrent.futures import CancelledError
+
     from distributed import KilledWorker, wait
 
     token = f"{time.time_ns()}"
@@ -220,6 +245,9 @@ def run_on_dask(jobs: Sequence[tuple[Any, ...]], client: Any, task: Callable[...
                                        return_when="FIRST_COMPLETED")
             except TimeoutError:
                 finished = set()
+            except CancelledError:  # every future of a client that lost its scheduler
+                raise SweepStopped(f"lost the connection to the Dask scheduler "
+                                   f"{client.scheduler.address}") from None
             for future in finished:
                 job, attempt = pending.pop(future)
                 if future.status == "finished":

@@ -13,7 +13,8 @@ from typing import Any
 from .grammar import SweepParameter, value_text
 
 SUMMARY_HELP = (
-    "summary.csv columns: case, one column per swept parameter, status, cost, iterations, "
+    "summary.csv columns: case, one column per swept parameter, status (the plan's, or "
+    "'not run' in the partial summary of an interrupted or stopped sweep), cost, iterations, "
     "wall_time_s (solver), peak_tau:<joint> (max |tau| over the dense grid, real joints), "
     "peak_force:<joint> / peak_moment:<joint> (max magnitude of the fictitious force / "
     "moment components measured at that joint), margin (smallest best static margin of "

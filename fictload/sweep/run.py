@@ -28,6 +28,7 @@ from .cluster import (
     connect,
     import_distributed,
     local_cluster,
+    quiet_dask_logs,
     run_on_dask,
     wait_for_workers,
 )
@@ -338,31 +339,33 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
             raise SweepError(f"{name}: expected seconds > 0, got {seconds}")
     if (workers or 1) > 1 or scheduler is not None:
         import_distributed()
-    # The cluster next, so that its problems show in seconds (and before OUTDIR exists).
-    client = connect(scheduler, connect_timeout) if scheduler is not None else None
-    cluster = None
-    try:
-        if client is not None:
-            say(f"sweep: {wait_for_workers(client, wait_workers)}")
-        sweep = _prepare(task_path, sets, outdir, solver, plots, progress, combine,
-                         check_first, force)
-        if sweep.todo and client is None:
-            count = min(workers or os.cpu_count() or 1, len(sweep.todo))
-            if count > 1 and workers is None:
-                try:
-                    import_distributed()
-                except SweepError:
-                    say(f"sweep: Dask is not installed, running the cases one by one in "
-                        f"this process ({EXTRA} for parallel workers)")
-                    count = 1
-            if count > 1:
-                say(f"sweep: starting {count} local worker processes")
-                cluster = local_cluster(count)
-                client = connect(cluster)
+    # Dask's reconnect attempts and shutdown tracebacks would bury the one-line reports.
+    with quiet_dask_logs():
+        # The cluster next, so that its problems show in seconds (and before OUTDIR exists).
+        client = connect(scheduler, connect_timeout) if scheduler is not None else None
+        cluster = None
+        try:
+            if client is not None:
                 say(f"sweep: {wait_for_workers(client, wait_workers)}")
-        return _execute(sweep, client, wait_workers, say, started)
-    finally:
-        _close(client, cluster)
+            sweep = _prepare(task_path, sets, outdir, solver, plots, progress, combine,
+                             check_first, force)
+            if sweep.todo and client is None:
+                count = min(workers or os.cpu_count() or 1, len(sweep.todo))
+                if count > 1 and workers is None:
+                    try:
+                        import_distributed()
+                    except SweepError:
+                        say(f"sweep: Dask is not installed, running the cases one by one in "
+                            f"this process ({EXTRA} for parallel workers)")
+                        count = 1
+                if count > 1:
+                    say(f"sweep: starting {count} local worker processes")
+                    cluster = local_cluster(count)
+                    client = connect(cluster)
+                    say(f"sweep: {wait_for_workers(client, wait_workers)}")
+            return _execute(sweep, client, wait_workers, say, started)
+        finally:
+            _close(client, cluster)
 
 
 @dataclass(frozen=True)
