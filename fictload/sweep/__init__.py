@@ -21,9 +21,10 @@ stop are integers and every step is whole). Ranges and plain items can be mixed.
 slowest; ``--zip`` pairs them instead (all must have the same number of values). Cases
 are numbered in that order from 0, deterministically. Every case's task is validated as
 fully as ``fictload plan`` would (fields, names against the model, the transcription)
-before anything runs or is written; so are OUTDIR's writability and, with
-``--scheduler``, the address and the connection to the scheduler. Relative paths inside the
-task (``model``) stay relative to the original task file.
+before anything runs or is written; so is OUTDIR's writability. With ``--scheduler``, the
+address, the scheduler (within ``--connect-timeout``) and its workers (within
+``--wait-workers``) are checked first. Relative paths inside the task (``model``) stay
+relative to the original task file.
 
 **Running.** ``--workers 1`` runs the cases one by one in this process (no Dask
 needed); ``--workers N`` starts a Dask ``LocalCluster`` of N long-lived worker processes
