@@ -137,9 +137,13 @@ def markdown(data: dict[str, Any]) -> str:
               f"`--workers 1` on 2 quiet cores: **{verdict}** ({two:.2f}x). Load average "
               f"at the end: {', '.join(f'{x:.1f}' for x in data['load_average_end'])} "
               f"on {data['machine']['cores']} cores" +
-              (" (not quiet: other jobs shared the cores, so the ratio is a lower bound "
-               "of what 2 free cores give)." if data["machine"]["load_average"]
-               and data["machine"]["load_average"][0] > 1.0 else ".")]
+              (" (not quiet: other jobs shared the cores, so two workers did not have two "
+               "free cores and the ratio is not the one 2 quiet cores give)."
+               if data["machine"]["load_average"]
+               and data["machine"]["load_average"][0] > 1.0 else "."),
+              "", "`--workers 2` includes starting the local cluster (two worker processes "
+              "and their imports); `--scheduler` uses a cluster started before the clock "
+              "(its workers' first case still pays their imports)."]
     return "\n".join(lines)
 
 
