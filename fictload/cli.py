@@ -257,23 +257,29 @@ def cmd_add_fictitious(args: argparse.Namespace) -> int:
 
 def add_sweep_parser(sub: Any) -> argparse.ArgumentParser:
     """Add the ``sweep`` command to the ``fictload`` subparsers; returns its parser."""
+    import textwrap
+
     from .sweep.cluster import CONNECT_TIMEOUT, RETRIES, WAIT_WORKERS
 
+    paragraphs = [
+        SUMMARY_HELP,
+        "exit codes: 0 every case optimal, 1 some case not optimal, 2 bad input or a cluster "
+        "unusable before anything ran (nothing written), 3 the sweep stopped part way (all "
+        "workers or the scheduler lost; finished cases kept, rerun to resume), 130 "
+        "interrupted (partial summary.csv, unfinished cases 'not run').",
+        f"deadlines: connect {CONNECT_TIMEOUT:g} s (--connect-timeout), a first worker "
+        f"{WAIT_WORKERS:g} s (--wait-workers); a case whose workers died is retried "
+        f"{RETRIES} times (retries) before it counts as error."]
     sw = sub.add_parser(
         "sweep", help="plan a task for many parameter values, in parallel",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        description="Plan TASK once per case (combination of --set values) in this process, "
-                    "on local worker processes or on a Dask cluster. Each case's outputs "
-                    "come back as data and this process alone writes OUTDIR: case_XXX/ (the "
-                    "plan outputs, written atomically), cases.json, summary.csv, sweep.png. "
-                    "A rerun into the same OUTDIR skips the finished cases.",
-        epilog=f"{SUMMARY_HELP}\n\nexit codes: 0 every case optimal, 1 some case not "
-               "optimal, 2 bad input or a cluster unusable before anything ran (nothing "
-               "written), 3 the sweep stopped part way (all workers or the scheduler lost; "
-               "finished cases kept, rerun to resume), 130 interrupted (partial "
-               f"summary.csv, unfinished cases 'not run').\n\nDeadlines: connect "
-               f"{CONNECT_TIMEOUT:g} s; a case whose workers died is retried {RETRIES} times "
-               "(retries) before it counts as error.")
+        description=textwrap.fill(
+            "Plan TASK once per case (combination of --set values) in this process, on "
+            "local worker processes or on a Dask cluster. Each case's outputs come back as "
+            "data and this process alone writes OUTDIR: case_XXX/ (the plan outputs, "
+            "written atomically), cases.json, summary.csv, sweep.png. A rerun into the same "
+            "OUTDIR skips the finished cases.", 79),
+        epilog="\n\n".join(textwrap.fill(text, 79, break_on_hyphens=False) for text in paragraphs))
     sw.add_argument("task", help="task file (YAML) or a bundled task's name")
     sw.add_argument("--set", "-s", action="append", required=True, metavar="PATH=VALUES",
                     help="sweep a task field: PATH like loads[0].force[0], duration, "
