@@ -68,6 +68,14 @@ def _sweep(out: Path, extra: list[str]) -> dict[str, Any]:
             "load_after": _load()}
 
 
+def _autogroup() -> bool | None:
+    """Whether Linux shares the CPU fairly between sessions (``sched_autogroup``)."""
+    try:
+        return Path("/proc/sys/kernel/sched_autogroup_enabled").read_text().strip() == "1"
+    except OSError:
+        return None
+
+
 def run(repeats: int = 1) -> dict[str, Any]:
     """Time the three configurations ``repeats`` times each, round-robin."""
     head = record.header()
@@ -105,6 +113,7 @@ def run(repeats: int = 1) -> dict[str, Any]:
     for entry in summary.values():
         entry["speedup"] = entry["cases_per_s"] / base
     return {**head, "task": TASK, "sets": SETS, "cases": CASES, "repeats": repeats,
+            "sched_autogroup": _autogroup(),
             "target_speedup": TARGET, "runs": runs, "summary": summary,
             "load_average_end": list(os.getloadavg())}
 
@@ -144,6 +153,15 @@ def markdown(data: dict[str, Any]) -> str:
               "", "`--workers 2` includes starting the local cluster (two worker processes "
               "and their imports); `--scheduler` uses a cluster started before the clock "
               "(its workers' first case still pays their imports)."]
+    if data.get("sched_autogroup") and data["machine"]["load_average"] \
+            and data["machine"]["load_average"][0] > 1.0:
+        lines += ["", "This kernel shares the CPU fairly between *sessions* "
+                  "(`sched_autogroup_enabled` = 1). On a busy machine the sweep command and "
+                  "its local workers, one session, get about one session's share however "
+                  "many workers it starts, so `--workers 2` can hardly beat `--workers 1` "
+                  "there (its median plan time grows instead); the `--scheduler` workers, "
+                  "started in sessions of their own, get a share each. On quiet cores the "
+                  "shares do not bind and the rows measure the sweep itself."]
     return "\n".join(lines)
 
 
@@ -152,8 +170,15 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--output", default=None, help="record folder (default benchmarks/)")
+    parser.add_argument("--markdown-only", action="store_true",
+                        help="re-render sweep.md from the existing sweep.json, no runs")
     args = parser.parse_args(argv)
-    data = run(args.repeats)
+    if args.markdown_only:
+        folder = Path(args.output) if args.output else record.RECORDS
+        data = json.loads((folder / "sweep.json").read_text())
+        data.setdefault("sched_autogroup", _autogroup())
+    else:
+        data = run(args.repeats)
     text = markdown(data)
     paths = record.write("sweep", data, text, args.output)
     print(text)
