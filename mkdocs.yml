@@ -75,6 +75,7 @@ nav:
       - Recorded motions: recorded.md
       - Planning and verdicts: planning.md
       - Names and files: names-and-files.md
+      - Parameter sweeps: sweeps.md
       - Solvers: solvers.md
       - 3-D view: view.md
       - OpenSim bridge: opensim.md
@@ -86,6 +87,7 @@ nav:
       - "Record: planner": benchmarks/planner.md
       - "Record: dynamics": benchmarks/dynamics.md
       - "Record: solver tuning": benchmarks/solver-tuning.md
+      - "Record: sweep": benchmarks/sweep.md
   - API reference:
       - Overview: reference/index.md
       - Robot models: reference/robot.md
