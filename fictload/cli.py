@@ -306,6 +306,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     Raises:
         FictloadError: Bad input (the CLI maps it to exit code 2).
     """
+    if args.scheduler:
+        require_extra("sweep", "fictload sweep --scheduler")
     from .exceptions import SweepStopped
     from .sweep import case_label, run_sweep
 
