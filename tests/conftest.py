@@ -17,6 +17,16 @@ if str(TESTS) not in sys.path:
 
 from helpers import MODELS, ROOT, TASKS  # noqa: E402  (needs the path above)
 
+SLOW_TIMEOUT = 1200
+"""Per-test limit [s] of tests marked slow (the fast ones get pyproject's ``timeout``)."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Give slow tests a longer per-test limit than the fast suite's, unless they set one."""
+    for item in items:
+        if item.get_closest_marker("slow") and not item.get_closest_marker("timeout"):
+            item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT))
+
 
 @pytest.fixture
 def root() -> Path:

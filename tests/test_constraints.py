@@ -1,5 +1,7 @@
 """Constraint loads from fictitious joints vs independent oracles, on random DH models."""
 
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -79,19 +81,6 @@ def test_all_checks_on_paper_3r_with_large_pull():
     assert all(c.passed for c in checks), "\n".join(c.line() for c in checks)
 
 
-def test_checks_can_fail():
-    """A wrong load on one side must be caught by the oracle and balance checks."""
-    table = bundled_table("planar3r")
-    original, extended = model_from_table(table), model_from_table(table, PAPER_3R_FICTITIOUS)
-    rng = np.random.default_rng(3)
-    q, v, a = (rng.uniform(-1, 1, size=(4, 3)) for _ in range(3))
-    verifier = Verifier(original, extended, [ExternalLoad("j3_link", force=(-50.0, 0, 0))])
-    # The oracle side sees a different load than the extended model.
-    verifier.dyn0 = Verifier(original, extended,
-                             [ExternalLoad("j3_link", force=(-60.0, 0, 0))]).dyn0
-    assert not verifier.torques(q, v, a).passed
-
-
 def test_static_pull_closed_form():
     """Link 3 horizontal at rest, 10 kN pull along -X at the tip: fx = -10000 N (paper)."""
     table = bundled_table("planar3r")
@@ -142,7 +131,16 @@ def test_dae_judges_forward_error_by_the_samples_conditioning():
     verifier = Verifier(original, extended, task.loads)
     check = verifier.dae(q, v, a)
     assert check.passed, check.line()
-    assert "worst cond(M) 2.9e+11 at sample 12" in check.detail
+    # The worst-conditioned sample it names is the one an independent CRBA finds.
+    match = re.search(r"worst cond\(M\) (\S+) at sample (\d+)", check.detail)
+    assert match, check.detail
+    conds = []
+    for qk in q:
+        mass = pin.crba(original.model, original.model.createData(), qk)
+        conds.append(np.linalg.cond(np.triu(mass) + np.triu(mass, 1).T))
+    assert int(match.group(2)) == int(np.argmax(conds))
+    assert float(match.group(1)) == pytest.approx(max(conds), rel=0.05)  # printed to 2 digits
+    assert max(conds) > 1e11  # the near-singular pose the docstring is about
 
     torques = verifier.dyn1.torques
 

@@ -19,6 +19,7 @@ from scipy.spatial.transform import Rotation
 from strategies import PROPERTY, dh_tables, joint_values, poses
 
 from fictload import TableError
+from fictload.models.bundled import bundled_table
 from fictload.robot.dh_io import (
     InertiaWarning,
     dump_table,
@@ -32,8 +33,10 @@ from fictload.robot.dh_io import (
 # --------------------------------------------------------------------------------------
 
 
-def test_bundled_planar3r_loads_with_the_papers_numbers():
-    table = load_table(PLANAR3R)
+@pytest.mark.parametrize("read", [load_table, lambda _: bundled_table("planar3r")],
+                         ids=["file", "bundled_table"])
+def test_bundled_planar3r_loads_with_the_papers_numbers(read):
+    table = read(PLANAR3R)
     assert table.name == "planar3r"
     assert table.convention == "standard"
     assert table.names == ["j1", "j2", "j3"]

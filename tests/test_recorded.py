@@ -153,6 +153,8 @@ def test_bad_motion_files_exit_2_naming_the_file(tmp_path, capsys, text, message
     assert not out.exists()
 
 
-def test_loads_needs_fictitious(capsys):
-    assert main(["loads", str(PLANAR3R), "--motion", str(RECORDED), "-o", "x.csv"]) == 2
+def test_loads_needs_fictitious(tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    assert main(["loads", str(PLANAR3R), "--motion", str(RECORDED), "-o", str(out)]) == 2
     assert "--fictitious" in capsys.readouterr().err
+    assert not out.exists()

@@ -50,7 +50,7 @@ def _robots_directory() -> Path:
     try:
         return example_robots_dir()
     except FileNotFoundError:
-        pytest.skip("example-robot-data URDFs not found")
+        pytest.skip("example-robot-data URDFs not found", allow_module_level=True)
 
 
 ROBOTS = _robots_directory()
