@@ -15,12 +15,13 @@ from helpers import (
     extended_q,
     table_differences,
 )
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 from strategies import PROPERTY, dh_tables, free_components, joint_values, requests_for
 
 from fictload import ExtensionError, FictloadError
 from fictload.robot.dh import DHJoint, DHTable
+from fictload.models.bundled import bundled_table
 from fictload.robot.dh_io import dump_table, load_table, table_from_dict
 from fictload.robot.fictitious import (
     FictitiousRequest,
@@ -177,17 +178,9 @@ def test_rows_names_limits_and_inertia(case):
             j.name, j.constraint.joint, j.constraint.component, j.constraint.frame)
 
 
-@PROPERTY
-@given(data=st.data())
-def test_refusals_explain_and_their_suggestions_work(data):
-    table = data.draw(dh_tables())
-    request = data.draw(requests_for(table, max_joints=1))[0]
-    try:
-        extend(table, [request])
-    except ExtensionError as exc:
-        message = str(exc)
-    else:
-        return
+def _assert_refusal_explains(table, request, message: str) -> None:
+    """The refusal names the joint, side and convention, and every request it suggests
+    instead holds the requested components and extends the table."""
     joint = table.joints[table.index(request.at)]
     assert "cannot be realised" in message
     assert f"joint {joint.name}" in message and request.frame in message
@@ -199,6 +192,30 @@ def test_refusals_explain_and_their_suggestions_work(data):
         assert suggestion.at == joint.name
         assert set(request.components) <= set(suggestion.components)
         extend(table, [suggestion])  # must not raise
+
+
+@pytest.mark.parametrize(("components", "side"), [(("fx", "mx"), "child"),
+                                                   (("fx", "fy"), "parent")])
+def test_refusals_explain_and_their_suggestions_work_on_the_3r(components, side):
+    """Two requests pure DH rows cannot realise on the planar 3R's joint 2."""
+    table = bundled_table("planar3r")
+    request = FictitiousRequest("j2", components, side)
+    with pytest.raises(ExtensionError) as refused:
+        extend(table, [request])
+    _assert_refusal_explains(table, request, str(refused.value))
+
+
+@PROPERTY
+@given(data=st.data())
+def test_refusals_explain_and_their_suggestions_work(data):
+    table = data.draw(dh_tables())
+    request = data.draw(requests_for(table, max_joints=1))[0]
+    try:
+        extend(table, [request])
+    except ExtensionError as exc:
+        _assert_refusal_explains(table, request, str(exc))
+    else:
+        assume(False)  # realisable (about 2 draws in 3): no refusal to judge here
 
 
 @PROPERTY
@@ -421,12 +438,14 @@ def test_parse_request_rejects(text, pattern):
 
 
 def test_fictitious_names_never_clash_with_existing_rows():
+    """A row already named like a fictitious row is refused, naming it; renamed, the table
+    extends with unique names that survive a round trip through the file format."""
     table = DHTable(name="clash", convention="standard",
                     joints=(DHJoint("j1", a=0.5), DHJoint("j1_fict_fx", a=0.3)))
-    try:
-        ext = extend(table, [FictitiousRequest("j1", ("fx", "fy"))])
-    except ExtensionError as exc:
-        assert "j1_fict_fx" in str(exc)
-        return
-    assert len(set(ext.names)) == ext.dof
-    table_from_dict(yaml.safe_load(dump_table(ext)))
+    with pytest.raises(ExtensionError, match=r"row j1_fict_fx already exists; rename it"):
+        extend(table, [FictitiousRequest("j1", ("fx", "fy"))])
+    renamed = DHTable(name="clash", convention="standard",
+                      joints=(DHJoint("j1", a=0.5), DHJoint("j2", a=0.3)))
+    ext = extend(renamed, [FictitiousRequest("j1", ("fx", "fy"))])
+    assert len(set(ext.names)) == ext.dof == 4
+    assert table_from_dict(yaml.safe_load(dump_table(ext))).names == ext.names

@@ -360,21 +360,24 @@ def test_no_fictitious_rows_means_no_sites(convention):
     assert rm.real_indices.tolist() == [0]
 
 
-@pytest.mark.parametrize(("convention", "names"), [
-    ("standard", ("j", "j_dh")),
-    ("standard", ("base_joint", "k")),
-    ("modified", ("k", "tool_joint")),
+@pytest.mark.parametrize(("convention", "names", "clash"), [
+    ("standard", ("j", "j_dh"), "j_dh"),
+    ("standard", ("base_joint", "k"), "base_joint"),
+    ("modified", ("k", "tool_joint"), "tool_joint"),
 ])
-def test_joint_name_collisions_are_reported_or_avoided(convention, names):
+def test_joint_name_collisions_are_reported(convention, names, clash):
+    """A row named like a joint the converter adds (``<row>_dh``, ``base_joint``,
+    ``tool_joint``) is refused, naming it; with the row renamed, every URDF joint name is
+    unique and the model loads with the table's names."""
     table = DHTable(name="clash", convention=convention,
                     joints=tuple(DHJoint(n, a=0.3) for n in names))
-    clash = names[1] if names[1] != "k" else names[0]
-    try:
-        text = table_to_urdf_string(table)
-    except ConversionError as exc:
-        assert clash in str(exc)
-        return
-    root = etree.fromstring(text.encode())
+    with pytest.raises(ConversionError, match=rf"URDF joint name '{clash}' of joint {clash} "
+                       "collides with another joint; rename the row"):
+        table_to_urdf_string(table)
+    renamed = tuple("row" if n == clash else n for n in names)
+    table = DHTable(name="clash", convention=convention,
+                    joints=tuple(DHJoint(n, a=0.3) for n in renamed))
+    root = etree.fromstring(table_to_urdf_string(table).encode())
     joint_names = [j.get("name") for j in root.iter("joint")]
-    assert len(joint_names) == len(set(joint_names)), f"duplicate URDF joint {clash}"
-    assert model_from_table(table).names == names
+    assert len(joint_names) == len(set(joint_names))
+    assert model_from_table(table).names == renamed
