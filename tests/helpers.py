@@ -132,3 +132,13 @@ def png_ink(path: Path, size: tuple[int, int]) -> float:
     assert image.shape[1::-1] == size, f"{path}: {image.shape[1::-1]} pixels, expected {size}"
     rgb = image[..., :3]
     return float(np.mean(np.any(rgb < 0.95, axis=-1)))
+
+
+def read_columns(path: Path) -> dict[str, np.ndarray]:
+    """A CSV file with a header row as ``{column: values (N,)}`` (floats)."""
+    import csv
+
+    with Path(path).open(newline="") as handle:
+        rows = list(csv.reader(handle))
+    data = np.array(rows[1:], dtype=float).reshape(len(rows) - 1, len(rows[0]))
+    return {name: data[:, k] for k, name in enumerate(rows[0])}

@@ -20,8 +20,8 @@ from hypothesis import strategies as st
 from strategies import PROPERTY, dh_tables, free_components, joint_values, requests_for
 
 from fictload import ExtensionError, FictloadError
-from fictload.robot.dh import DHJoint, DHTable
 from fictload.models.bundled import bundled_table
+from fictload.robot.dh import DHJoint, DHTable
 from fictload.robot.dh_io import dump_table, load_table, table_from_dict
 from fictload.robot.fictitious import (
     FictitiousRequest,

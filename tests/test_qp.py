@@ -85,7 +85,17 @@ def test_infeasible_working_set_is_reported_not_solved():
                           np.array([1.0, -np.inf]), np.array([np.inf, -1.0]),
                           -5 * np.ones(2), 5 * np.ones(2))
     assert not infeasible.solved
-    assert "INFEASIBLE" in infeasible.status or "MAX_ITER" in infeasible.status
+
+
+@pytest.mark.xfail(strict=True, reason="ProxSuite does not certify this primal infeasibility: "
+                   "it stops at PROXQP_MAX_ITER_REACHED after 200 iterations (measured)")
+def test_contradictory_rows_are_certified_primal_infeasible():
+    qp = DenseQP(2, 0, 2, tol=1e-10)
+    c = np.array([[1.0, 0.0], [1.0, 0.0]])
+    infeasible = qp.solve(np.eye(2), np.zeros(2), np.zeros((0, 2)), np.zeros(0), c,
+                          np.array([1.0, -np.inf]), np.array([np.inf, -1.0]),
+                          -5 * np.ones(2), 5 * np.ones(2))
+    assert "PRIMAL_INFEASIBLE" in infeasible.status
 
 
 def test_repeatable_to_the_last_bit():

@@ -88,7 +88,8 @@ def planned(tmp_path_factory) -> tuple[Path, Path]:
     data["path"]["tolerance"] = 0.01
     task = folder / "task.yaml"
     task.write_text(yaml.safe_dump(data))
-    assert main(["plan", str(task), "-o", str(folder / "out"), "--quiet", "--no-plots"]) in (0, 1)
+    # Optimal (exit 0): an infeasible phase-1 motion would be verified as if it were a plan.
+    assert main(["plan", str(task), "-o", str(folder / "out"), "--quiet", "--no-plots"]) == 0
     return task, folder / "out"
 
 
@@ -99,7 +100,12 @@ def test_verify_a_planned_result(planned, capsys):
     assert code == 0, text
     assert text.splitlines()[0] == f"motion: planned result in {out}"
     assert "over 9 samples" in text and "all checks passed (9 samples)" in text
-    assert text.count("PASS") == 5
+    # Each of the five checks has its own PASS line, with its error within its tolerance.
+    rows = {line.split()[1]: line.split() for line in text.splitlines()
+            if line.startswith(("PASS", "FAIL"))}
+    assert list(rows) == ["torques", "oracle", "replay", "balance", "dae"]
+    for name, row in rows.items():
+        assert row[0] == "PASS" and float(row[2]) <= float(row[4]), (name, row)
 
 
 def test_verify_result_errors(planned, tmp_path, capsys):

@@ -7,6 +7,7 @@ subproblems and ProxSuite's conventions are tested in test_qp.py).
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 import pytest
@@ -420,17 +421,23 @@ def large_residual_problem() -> NLPProblem:
 
 
 def test_exact_second_order_fixes_gauss_newton_on_large_residuals():
-    """Large residuals at the optimum: Gauss-Newton converges linearly (20 iterations), the
-    exact reduced Hessian quadratically (4)."""
-    options = SQPOptions(hessian="gauss_newton", tolerance=1e-9, max_iter=12)
+    """Large residuals at the optimum: with the exact reduced Hessian the SQP converges
+    quadratically (each of the last steps at most the square of the one before; measured
+    0.34, 1.1e-2, 6.1e-6), to the optimum Gauss-Newton also reaches, more slowly
+    (20 iterations measured, against 4)."""
+    options = SQPOptions(hessian="gauss_newton", tolerance=1e-9)
     exact = large_residual_problem()
     plain = dataclasses.replace(exact, second_order=None)
     slow, fast = solve_sqp(plain, np.zeros(3), options), solve_sqp(exact, np.zeros(3), options)
-    assert slow.status == "iteration_limit"
-    assert fast.status == "optimal" and fast.iterations <= 8
+    assert slow.status == fast.status == "optimal"
     assert "N" in "".join(info.hessian for info in fast.history)
+    steps = [info.step_norm for info in fast.history if info.step_norm > 0]
+    assert len(steps) >= 3
+    for before, after in itertools.pairwise(steps[-3:]):
+        assert after <= before**2, steps
     reference = solve_slsqp(exact, np.zeros(3), SQPOptions(tolerance=1e-10))
     np.testing.assert_allclose(fast.x, reference.x, atol=1e-6)
+    np.testing.assert_allclose(slow.x, fast.x, atol=1e-8)  # measured 2.7e-10
 
 
 def test_reduced_newton_hessian_is_floored_relative_to_gauss_newton():

@@ -82,6 +82,12 @@ def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name):
     assert cert.excess["torque j1"] == pytest.approx(cert.value, rel=1e-3)
     for text in ("phase-1", "torque j1", "not a global proof", "static screen flags"):
         assert text in result.message
+    # The static screen's diagnosis rides along: joint 1, 0.97 % short at t = 2 s.
+    screen = result.diagnosis
+    assert screen is not None and not screen.feasible
+    assert screen.joints[screen.worst] == "j1" and "j1" in screen.binding[screen.worst]
+    assert screen.margins[screen.worst] == pytest.approx(-0.009713, abs=2e-6)
+    assert "joint j1" in result.message
     # Independently: the phase-1 motion's torques by RNEA at the samples exceed joint 1's
     # limit by t* and no other limit by more.
     times = np.linspace(0, task.duration, task.samples)
@@ -219,5 +225,13 @@ def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
     summary = json.loads((tmp_path / "inf" / "summary.json").read_text())
     assert summary["status"] == "infeasible" and summary["phase1"]["certified"]
     assert summary["phase1"]["binding"][0]["joint"] == "j1"
-    assert 0.003 < summary["phase1"]["value"] < 0.0105
+    # The certificate at 21 samples (0.00983 measured; 0.00984 at 41), and independently:
+    # the phase-1 motion in summary.json needs that much over joint 1's limit (RNEA).
+    value = summary["phase1"]["value"]
+    assert value == pytest.approx(0.00983, rel=2e-3)
+    task = load_task(stated)
+    robot, _ = task_models(task)
+    times = np.linspace(0, task.duration, task.samples)
+    tau = independent_torques(robot, np.array(summary["spline"]["values"]), task, times)
+    assert np.abs(tau[:, 0]).max() / 8500.0 - 1 == pytest.approx(value, rel=1e-3)
     capsys.readouterr()
