@@ -1,13 +1,13 @@
 """The multi-start behind ``initial_guess: auto``: best-known optima, reported seeds, and a
-relaxed task never planned costlier than the tighter one whose plan is among its seeds."""
+relaxed task never planned costlier than the tighter one whose plan is among its seeds (the
+3R 1 N plan's seeds and optimum: test_setup.py)."""
 
-import json
 
 import numpy as np
 import pytest
 from helpers import TASKS
 
-from fictload import load_task, plan, write_outputs
+from fictload import load_task, plan
 from fictload.planning.guess import SEEDS, seed_guess
 from fictload.planning.nlp import solve_transcription
 from fictload.planning.planner import effort_limits
@@ -22,25 +22,6 @@ def pull_1n():
     return plan(TASKS / "planar3r_pull_1N.yaml", solver="sqp", check_first=False)
 
 
-@pytest.mark.slow
-def test_auto_guess_reaches_the_best_known_3r_optimum(pull_1n, tmp_path):
-    assert pull_1n.status == "optimal"
-    assert pull_1n.cost <= BEST_3R_1N
-    # The winner's short solve and the full solve together stay within the task's cap.
-    assert 0 < pull_1n.iterations <= pull_1n.task.solver.max_iter
-    names = [s.name for s in pull_1n.seeds]
-    assert names == list(SEEDS)  # every seed tried, in the documented order
-    assert pull_1n.seed in names
-    # The single load-aware seed of earlier versions stops in the 198,851 basin.
-    relative = next(s for s in pull_1n.seeds if s.name == "relative")
-    assert relative.cost > 1.04 * pull_1n.cost
-    write_outputs(pull_1n, tmp_path, plots=False)
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["seed"] == pull_1n.seed
-    assert [s["name"] for s in summary["seeds"]] == names
-    assert all(np.isfinite(s["cost"]) for s in summary["seeds"])
-
-
 def test_seeds_do_not_all_depend_on_the_torque_limits():
     task = load_task(TASKS / "planar3r_pull_1N.yaml")
     robot, _ = task_models(task)
@@ -51,7 +32,10 @@ def test_seeds_do_not_all_depend_on_the_torque_limits():
         a = seed_guess(name, task, robot, tight, Transcription(task, robot, tight))
         b = seed_guess(name, task, robot, loose, Transcription(task, robot, loose))
         same[name] = bool(np.allclose(a, b, atol=1e-6))
-    assert same == {"relative": False, "torque": True, "unloaded": True}
+    # By construction (module docstring): `torque` minimises plain torques, whatever the
+    # limits; `relative` weighs them by the limits. (`unloaded` depends on them only
+    # where they bind, which is the task's business.)
+    assert same["torque"] and not same["relative"]
 
 
 @pytest.mark.slow

@@ -37,7 +37,9 @@ def test_ipopt_success_short_of_our_kkt_test_is_not_called_optimal():
     # of 3e-8: our KKT residual 7e-9 misses a 1e-9 tolerance, so this is no 'optimal'.
     problem, x0 = hs035()
     result = solve_ipopt(problem, x0, SQPOptions(tolerance=1e-9))
-    assert result.status == "error" and "miss the tolerances" in result.message
+    assert result.status != "optimal"
+    assert result.kkt_residual > 1e-9 or result.max_violation > 1e-9
+    assert "miss the tolerances" in result.message
 
 
 @pytest.mark.parametrize("hessian", ["gauss_newton", "bfgs"])

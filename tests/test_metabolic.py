@@ -79,14 +79,25 @@ def test_continuation_runs_its_stages_within_the_cap_and_ends_on_the_tasks_smoot
     assert result.f == pytest.approx(tr.objective(result.x)[0], rel=1e-12)
 
 
+@pytest.fixture(scope="module")
+def human_metabolic():
+    """The bundled task planned with the SQP (~80 s CPU)."""
+    return plan(TASKS / "human_lever_pull.yaml", solver="sqp")
+
+
 @pytest.mark.slow
-def test_human_metabolic_plan_reaches_the_best_known_cost_within_its_cap():
-    """The bundled task with the SQP (~80 s CPU): at most 200.5 J (an independent IPOPT
-    solve with lifted |.| terms converged to 199.75), feasible, within the task's cap.
-    Measured: 199.80 after 200 iterations, KKT residual 1.5e-3, so ``iteration_limit``:
-    the KKT test (1e-6) is not met within the cap (:mod:`fictload.planning.continuation`)."""
-    result = plan(TASKS / "human_lever_pull.yaml", solver="sqp")
-    assert result.status in {"optimal", "iteration_limit"}
+def test_human_metabolic_plan_reaches_the_best_known_cost_within_its_cap(human_metabolic):
+    """At most 200.5 J (an independent IPOPT solve with lifted |.| terms converged to
+    199.75), feasible, within the task's cap (measured: 199.80 after 200 iterations)."""
+    result = human_metabolic
     assert result.iterations <= result.task.solver.max_iter
     assert result.cost <= 200.5
     assert max(v["max"] for v in result.violations.values()) <= 10 * result.task.solver.feasibility
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="known limitation: KKT residual 1.5e-3 after the task's "
+                   "200 iterations (measured), so iteration_limit, not optimal "
+                   "(fictload.planning.continuation)")
+def test_human_metabolic_plan_is_optimal_within_its_cap(human_metabolic):
+    assert human_metabolic.status == "optimal", human_metabolic.message

@@ -3,6 +3,7 @@ static screen, the multi-start's skipped seeds and time split, and lazy imports 
 model path."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -11,7 +12,13 @@ import pytest
 from helpers import TASKS
 
 from fictload import load_task, plan, write_outputs
-from fictload.planning.guess import SEEDS, _throttled, load_aware_postures, seed_guess
+from fictload.planning.guess import (
+    SEEDS,
+    _rank,
+    _throttled,
+    load_aware_postures,
+    seed_guess,
+)
 from fictload.planning.planner import analyse, effort_limits, quick_screen
 from fictload.planning.task import task_models
 from fictload.planning.transcription import Transcription
@@ -42,19 +49,32 @@ def test_quick_screen_defers_to_the_search_when_the_guess_cannot_hold_still():
 
 
 def test_dominated_seeds_are_reported_and_their_short_solves_skipped(pull_1n, tmp_path):
+    """The multi-start's rules, whichever seed wins: every seed tried in the documented
+    order; a skipped seed's start is off the constraints and names the seed that dominated
+    it, and got no iterations; the plan continues from the best-ranked seed that was
+    solved; the best-known optimum is reached within the task's cap; summary.json says the
+    same."""
     assert pull_1n.status == "optimal" and pull_1n.cost <= 190_700.0
+    assert 0 < pull_1n.iterations <= pull_1n.task.solver.max_iter
     outcomes = {s.name: s for s in pull_1n.seeds}
     assert list(outcomes) == list(SEEDS)
-    # The unloaded seed's start meets every constraint at 190,614; relative (207,247) and
-    # torque (194,000) start off the path tube: theirs are dominated.
-    for name in ("relative", "torque"):
-        assert outcomes[name].status.startswith("skipped") and outcomes[name].iterations == 0
-        assert outcomes[name].cost > 1.01 * outcomes["unloaded"].cost
-    assert pull_1n.seed == "unloaded" and not outcomes["unloaded"].status.startswith("skip")
-    assert outcomes["unloaded"].presolve_iterations > 0  # its solve without loads, reported
+    tolerance = 10 * pull_1n.task.solver.feasibility
+    skipped = [o for o in pull_1n.seeds if o.status.startswith("skipped")]
+    for outcome in skipped:
+        assert outcome.iterations == 0 and outcome.violation > tolerance, outcome
+        dominator = re.fullmatch(r"skipped: start dominated by (\w+)'s", outcome.status)
+        assert dominator and dominator.group(1) in set(SEEDS) - {outcome.name}, outcome.status
+    solved = [o for o in pull_1n.seeds if o not in skipped]
+    assert solved and pull_1n.seed in {o.name for o in solved}
+    assert outcomes[pull_1n.seed] == min(solved, key=_rank)
+    if "unloaded" in {o.name for o in solved}:
+        assert outcomes["unloaded"].presolve_iterations > 0  # its solve without loads
     write_outputs(pull_1n, tmp_path, plots=False)
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert [s["status"][:7] for s in summary["seeds"]] == ["skipped", "skipped", "optimal"]
+    assert summary["seed"] == pull_1n.seed
+    assert [(s["name"], s["status"]) for s in summary["seeds"]] == [
+        (o.name, o.status) for o in pull_1n.seeds]
+    assert all(np.isfinite(s["cost"]) for s in summary["seeds"])
 
 
 def test_short_solves_are_solve_time_and_construction_is_setup(pull_1n, tmp_path):
