@@ -40,8 +40,26 @@ def test_import_seconds_sums_top_level_imports_only():
 
 
 def test_planar_chain_task_plans_on_the_chain(tmp_path):
-    task = planner.planar_chain_task(4, tmp_path)
+    """The 4-link task plans to an optimum on the 4-link chain, its tip on the 3R task's
+    path (checked with Pinocchio at every sample) and no torque limit in play."""
+    import numpy as np
+    import pinocchio as pin
+
+    from fictload import plan
+
+    task = planner.planar_chain_task(4, tmp_path).with_changes(samples=11)
     assert task.end_effector == "j4_link" and task.torque_limits is None
+    result = plan(task, solver="sqp", check_first=False)
+    assert result.status == "optimal", result.message
+    model = result.robot.model
+    assert model.nv == 4
+    data, frame = model.createData(), model.getFrameId("j4_link")
+    times = np.linspace(0.0, task.duration, task.samples)
+    for q, point in zip(result.motion(times)[0], task.path.at(times / task.duration),
+                        strict=True):
+        pin.framesForwardKinematics(model, data, q)
+        assert np.linalg.norm(data.oMf[frame].translation - point) <= task.path.tolerance * (
+            1 + 1e-6)
 
 
 def test_solve_case_runs_a_solver_from_the_common_start():

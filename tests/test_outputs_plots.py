@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yourdfpy
-from helpers import ROOT
+from helpers import ROOT, png_ink
 from PIL import Image
 
 from fictload.mechanics.verify import sine_motion
@@ -86,21 +86,51 @@ def test_limits_note_says_only_what_is_drawn():
     assert "2 of 3" in plots.limits_note(2, 3)
 
 
+def _drawn(monkeypatch) -> dict[str, object]:
+    """Capture every figure the plots module saves, by file name, before it is closed."""
+    figures: dict[str, object] = {}
+    save = plots._save
+
+    def keep(fig, path):
+        figures[Path(path).name] = fig
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    return figures
+
+
 @pytest.mark.slow
-def test_human_figures_fit_a_page(tmp_path):
+def test_human_figures_fit_a_page_and_draw_the_results_values(tmp_path, monkeypatch):
     """21 joints: the torque grid and the profiles fit a page (at most 1.5 times as tall
-    as wide, at most 1400 px wide at 110 dpi); the motion is 3-D with gravity up."""
+    as wide, at most 1400 px wide at 110 dpi) and are not blank; the torque panels draw
+    each real joint's torques under its name, the load panels every requested component's
+    values; the motion is 3-D."""
     extended, original = load_models(HUMAN, [parse_request("elbow_flex:fx,fy,fz,mx")])
     t = np.linspace(0.0, 2.0, 41)
     q, qd, qdd = sine_motion(original.lower, original.upper, 2.0, seed=4)(t)
     rec = RecordedMotion(t, q, qd, qdd, original.names)
     result = motion_loads(extended, original, rec)
+    figures = _drawn(monkeypatch)
     files = plots.plot_result(result, tmp_path, t)
     assert [f.name for f in files] == ["joint_profiles.png", "torques.png",
                                        "constraint_loads.png", "motion.png"]
     for f in files:
         width, height = Image.open(f).size
         assert width <= 1400 and height <= 1.5 * width, (f.name, width, height)
+        assert png_ink(f, (width, height)) > 0.02, f.name
+    tau = result.torques(t)
+    real = list(extended.real_indices)
+    panels = [ax for ax in figures["torques.png"].axes if ax.lines]
+    assert [ax.get_title(loc="left") for ax in panels] == [extended.names[i] for i in real]
+    for ax, i in zip(panels, real, strict=True):
+        np.testing.assert_allclose(ax.lines[0].get_ydata(), tau[:, i], rtol=1e-12)
+    loads = result.constraint_loads(t)["elbow_flex"]
+    drawn = {line.get_label(): line.get_ydata()
+             for ax in figures["constraint_loads.png"].axes for line in ax.lines}
+    assert sorted(drawn) == sorted(loads.components)
+    for k, component in enumerate(loads.components):
+        np.testing.assert_allclose(drawn[component], loads.values[:, k], rtol=1e-12)
+    assert figures["motion.png"].axes[0].name == "3d"
 
 
 def test_urdf_visuals_change_no_mass_and_show_the_arm(tmp_path):

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, read_columns
 
 from fictload.cli import main
 from fictload.mechanics.constraints import ConstraintLoadSolver
@@ -133,6 +133,21 @@ def test_cli_loads_csv_and_folder(tmp_path, capsys):
     assert {"summary.json", "model.urdf", "trajectory.csv", "trajectory_dense.csv",
             "constraint_loads.csv", "constraint_loads_dense.csv"} <= {
         p.name for p in folder.iterdir()}
+    # The folder's tables hold the same loads as the single CSV, at the recorded times.
+    loads, motion = (read_columns(folder / f"{n}.csv") for n in ("constraint_loads",
+                                                                  "trajectory"))
+    np.testing.assert_allclose(loads["t"], data[:, 0], atol=1e-6)
+    np.testing.assert_allclose(motion["t"], data[:, 0], atol=1e-6)
+    for name in ("j3:fx", "j3:fy", "j3:world_mz", "j3:gravity:fx"):
+        np.testing.assert_allclose(loads[name], data[:, header.index(name)], rtol=1e-9,
+                                   atol=1e-9)
+    np.testing.assert_allclose(motion["tau:j1"], data[:, header.index("tau:j1")], rtol=1e-9)
+    dense = read_columns(folder / "constraint_loads_dense.csv")
+    assert dense["t"][0] == 0.0 and dense["t"][-1] == pytest.approx(data[-1, 0], abs=1e-6)
+    # Between the samples the dense loads stay within the sampled loads' range (+10 %).
+    span = np.ptp(data[:, header.index("j3:fx")])
+    assert np.all(np.abs(dense["j3:fx"]) <= np.abs(data[:, header.index("j3:fx")]).max()
+                  + 0.1 * span)
     assert json.loads((folder / "summary.json").read_text())["scene"]["loads"][0]["force"] \
         == [-1.0, 0.0, 0.0]
 
