@@ -1,0 +1,162 @@
+"""The solvers' failure paths, on small problems built to fail.
+
+Each test builds the failure on purpose (a capped QP solver, an inconsistent linearisation,
+an objective undefined off the start, a NaN start) and checks the status and the reason
+the solver reports; a verdict that is wrong today is an ``xfail(strict=True)`` naming it.
+Everything goes through the public entry points (``solve_sqp``, ``solve_slsqp``,
+``DenseQP.solve``), so that the tests hold across a restructuring of the solvers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.optimize import OptimizeResult
+
+from fictload import SQPOptions, solve_slsqp, solve_sqp
+from fictload.exceptions import SolverError
+from fictload.solvers import slsqp as slsqp_module
+from fictload.solvers.problem import NLPProblem
+from fictload.solvers.qp import DenseQP
+
+X0 = np.array([1.0, 0.5])
+
+
+def bowl(x: np.ndarray) -> tuple[float, np.ndarray]:
+    """|x|^2 and its gradient: minimum 0 at the origin."""
+    return float(x @ x), 2.0 * x
+
+
+def equalities(value, jacobian):
+    """Constraint callback with fixed equality rows ``c(x) = value(x)``, ``J = jacobian``."""
+    def constraints(x):
+        return value(x), np.asarray(jacobian, dtype=float), np.zeros(0), np.zeros((0, 2))
+    return constraints
+
+
+def test_unsolvable_qp_subproblem_is_an_error_not_a_verdict():
+    """Every QP capped at one ProxSuite iteration from an infeasible start: no step exists,
+    and the SQP says so instead of guessing."""
+    problem = NLPProblem(n=2, objective=bowl, n_eq=2, constraints=equalities(
+        lambda x: np.array([x[0] - 3.0, x[0] + x[1]]), [[1.0, 0.0], [1.0, 1.0]]))
+    result = solve_sqp(problem, np.zeros(2), SQPOptions(qp_max_iter=1, qp_max_inner_iter=1))
+    assert result.status == "error"
+    assert result.message == "QP subproblem could not be solved"
+    assert result.max_violation == pytest.approx(3.0)
+
+
+def test_vanishing_step_at_an_infeasible_point_is_an_error():
+    """An inconsistent linearisation: c(x) = x_0 - 1e-3 reported with a Jacobian of 1e12,
+    so the QP's step (1e-15) vanishes while the point stays 1e-3 off the constraint."""
+    problem = NLPProblem(n=2, objective=bowl, n_eq=1, constraints=equalities(
+        lambda x: np.array([x[0] - 1e-3]), [[1e12, 0.0]]))
+    result = solve_sqp(problem, np.zeros(2))
+    assert result.status == "error"
+    assert result.message == "step below tolerance at an infeasible point"
+    assert result.max_violation == pytest.approx(1e-3)
+    np.testing.assert_array_equal(result.x, np.zeros(2))
+
+
+def test_failed_line_search_is_an_error_naming_the_kkt_residual():
+    """An objective defined at the start only (NaN anywhere else): every trial point of
+    the line search is rejected."""
+    def start_only(x):
+        f, grad = bowl(x)
+        return (f if np.array_equal(x, X0) else float("nan")), grad
+
+    result = solve_sqp(NLPProblem(n=2, objective=start_only), X0.copy())
+    assert result.status == "error"
+    assert result.message == "line search failed (kkt residual 1.0e+00)"
+    np.testing.assert_array_equal(result.x, X0)
+
+
+@pytest.mark.parametrize("x0", [np.array([np.nan, 0.0]), np.array([0.0, np.inf])])
+def test_non_finite_start_is_refused(x0):
+    with pytest.raises(ValueError, match="not finite at x0"):
+        solve_sqp(NLPProblem(n=2, objective=bowl), x0)
+
+
+@pytest.mark.xfail(strict=True, reason="verdict bug: a step that stops moving at a feasible "
+                   "point is called optimal without the KKT test (measured: KKT residual "
+                   "1.0 after 12 iterations on a wrong-sign gradient)")
+def test_a_stalled_step_at_a_feasible_point_is_not_called_optimal_without_kkt():
+    wrong_sign = NLPProblem(n=2, objective=lambda x: (float(x @ x), -2.0 * x))
+    result = solve_sqp(wrong_sign, X0.copy())
+    assert result.status != "optimal" or result.kkt_residual <= 1e-6, result.message
+
+
+# ------------------------------------------------------------------ SLSQP's verdicts
+
+
+def _scipy_returns(monkeypatch, status: int, x: np.ndarray, message: str) -> None:
+    """SciPy's SLSQP ending with ``status`` at ``x`` (its exits 8 and 0 cannot be provoked
+    at will on small problems)."""
+    def minimize(fun, x0, jac, **_):
+        fun(x), jac(x)
+        return OptimizeResult(x=np.array(x, dtype=float), status=status, nit=3,
+                              message=message, multipliers=np.zeros(0), success=status == 0)
+    monkeypatch.setattr(slsqp_module, "minimize", minimize)
+
+
+def test_slsqp_line_search_failure_at_the_optimum_is_rescued(monkeypatch):
+    """SciPy's exit 8 at a point that passes our KKT test: optimal (the rescue)."""
+    _scipy_returns(monkeypatch, 8, np.zeros(2), "Positive directional derivative for linesearch")
+    result = solve_slsqp(NLPProblem(n=2, objective=bowl), X0.copy())
+    assert result.status == "optimal" and result.kkt_residual == 0.0
+
+
+def test_slsqp_line_search_failure_away_from_the_optimum_is_an_error(monkeypatch):
+    _scipy_returns(monkeypatch, 8, X0, "Positive directional derivative for linesearch")
+    result = solve_slsqp(NLPProblem(n=2, objective=bowl), X0.copy())
+    assert result.status == "error" and result.kkt_residual > 1e-6
+    assert "directional derivative" in result.message
+
+
+def test_slsqp_success_on_an_infeasible_point_is_an_error(monkeypatch):
+    problem = NLPProblem(n=2, objective=bowl, n_eq=1, constraints=equalities(
+        lambda x: np.array([x[0] - 1.0]), [[1.0, 0.0]]))
+    _scipy_returns(monkeypatch, 0, np.zeros(2), "Optimization terminated successfully")
+    assert solve_slsqp(problem, np.zeros(2)).status == "error"
+
+
+@pytest.mark.xfail(strict=True, reason="verdict bug: SciPy's exit 0 is called optimal without "
+                   "our KKT test (measured: |x|_1 ends 'optimal' with KKT residual 1.0, "
+                   "a gradient off by 1e-3 with 1.2e-3)")
+def test_slsqp_success_short_of_the_kkt_test_is_not_called_optimal():
+    kinked = NLPProblem(n=2, objective=lambda x: (float(np.abs(x).sum()), np.sign(x)))
+    result = solve_slsqp(kinked, X0.copy())
+    assert result.status != "optimal" or result.kkt_residual <= 1e-6, result.kkt_residual
+
+
+# ------------------------------------------------------------------ ProxSuite
+
+
+class _Breakdown:
+    """A real ProxSuite QP whose solution comes back NaN while it reports success (the
+    breakdown the guard in :mod:`fictload.solvers.qp` is there for)."""
+
+    def __init__(self, qp):
+        self._qp = qp
+
+    def __getattr__(self, name):
+        return getattr(self._qp, name)
+
+    @property
+    def results(self):
+        real = self._qp.results
+
+        class Results:
+            info = real.info
+            x = np.full(len(real.x), np.nan)
+            y, z = real.y, real.z
+        return Results()
+
+
+def test_proxsuite_success_with_a_non_finite_solution_raises(monkeypatch):
+    qp = DenseQP(2, 0, 1, tol=1e-10)
+    make = qp._new_qp
+    monkeypatch.setattr(qp, "_new_qp", lambda rows: _Breakdown(make(rows)))
+    with pytest.raises(SolverError, match="non-finite solution .*breakdown of the QP solver"):
+        qp.solve(np.eye(2), np.zeros(2), np.zeros((0, 2)), np.zeros(0),
+                 np.array([[1.0, 1.0]]), np.array([-1.0]), np.array([1.0]),
+                 -5 * np.ones(2), 5 * np.ones(2))
