@@ -156,7 +156,7 @@ def test_proxsuite_success_with_a_non_finite_solution_raises(monkeypatch):
     qp = DenseQP(2, 0, 1, tol=1e-10)
     make = qp._new_qp
     monkeypatch.setattr(qp, "_new_qp", lambda rows: _Breakdown(make(rows)))
-    with pytest.raises(SolverError, match="non-finite solution .*breakdown of the QP solver"):
+    with pytest.raises(SolverError, match=r"non-finite solution .*breakdown of the QP solver"):
         qp.solve(np.eye(2), np.zeros(2), np.zeros((0, 2)), np.zeros(0),
                  np.array([[1.0, 1.0]]), np.array([-1.0]), np.array([1.0]),
                  -5 * np.ones(2), 5 * np.ones(2))
