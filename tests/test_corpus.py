@@ -189,15 +189,9 @@ CASES += [Bad(n, {"bad.urdf": text}, ("add-fictitious", "{d}/bad.urdf", "-f", "j
                                       "{d}/out.urdf"), ("{d}/bad.urdf", *needles))
           for n, text, needles in URDFS]
 GOOD = {"model.yaml": MODEL_TEXT, "task.yaml": task()}
+# Unwritable outputs, verify's --duration/--samples and sweep's --scheduler have their own
+# parametrised tests (test_reliability.py classes 2, 3, 5 and 6), not repeated here.
 CASES += [
-    Bad("cli-dh2urdf-into-folder", GOOD, ("dh2urdf", "{d}/model.yaml", "-o", "{d}/outdir"),
-        ("{d}/outdir", "is a folder")),
-    Bad("cli-dh2urdf-under-a-file", GOOD, ("dh2urdf", "{d}/model.yaml", "-o",
-                                           "{d}/out.urdf/x.urdf"), ("{d}/out.urdf",)),
-    Bad("cli-extend-under-a-file", GOOD, ("extend", "{d}/model.yaml", "-f", "j3", "-o",
-                                          "{d}/out.yaml/x.yaml"), ("{d}/out.yaml",)),
-    Bad("cli-plan-under-a-file", GOOD, ("plan", "{d}/task.yaml", "-o", "{d}/out.urdf/res"),
-        ("{d}/out.urdf",)),
     Bad("cli-extend-no-request", GOOD, ("extend", "{d}/model.yaml"), ("--fictitious",)),
     Bad("cli-extend-bad-component", GOOD, ("extend", "{d}/model.yaml", "-f", "j3:fq", "-o",
                                            "{d}/out.yaml"), ("fq",)),
@@ -205,10 +199,6 @@ CASES += [
                                       "{d}/out.urdf"), ("mz", "j3")),
     Bad("cli-verify-no-request", GOOD, ("verify", "{d}/model.yaml"), ("{d}/model.yaml",
                                                                       "--fictitious")),
-    Bad("cli-verify-duration-zero", GOOD, ("verify", "{d}/task.yaml", "--duration", "0"),
-        ("--duration",)),
-    Bad("cli-verify-samples-zero", GOOD, ("verify", "{d}/task.yaml", "--samples", "0"),
-        ("--samples",)),
     Bad("cli-verify-bad-result", GOOD | {"outdir/summary.json": "{}"},
         ("verify", "{d}/task.yaml", "--result", "{d}/outdir"), ("{d}/task.yaml",
                                                                 "fictitious")),
@@ -218,9 +208,6 @@ CASES += [
         ("planar3r_pull_1M", "did you mean")),
     Bad("cli-show-erd-missing", {}, ("show", "example-robot-data:nope/robot.urdf"),
         ("example-robot-data:nope/robot.urdf", "robots folder")),
-    Bad("cli-sweep-bad-scheduler", GOOD, ("sweep", "{d}/task.yaml", "--set", "duration=2",
-                                          "-o", "{d}/outdir", "--scheduler", "localhost"),
-        ("--scheduler", "tcp://host:8786")),
     Bad("cli-sweep-bad-set", GOOD, ("sweep", "{d}/task.yaml", "--set", "duration", "-o",
                                     "{d}/outdir"), ("--set", "PATH=VALUES")),
     Bad("cli-sweep-bad-case", GOOD, ("sweep", "{d}/task.yaml", "--set", "samples=9,2", "-o",

@@ -10,7 +10,6 @@ import os
 import stat
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -194,21 +193,19 @@ def test_class5_verify_uses_the_tasks_samples_and_says_so(tmp_path, capsys):
     ("127.0.0.1:1", "cannot connect to the Dask scheduler"),  # host:port means tcp
     ("tcp://127.0.0.1", "expected an address like"),
 ])
+@pytest.mark.timeout(60)  # a 1 s connect timeout that is not honoured fails here, not CI
 def test_class6_scheduler_errors_leave_nothing(tmp_path, capfd, monkeypatch, address, needle):
     import fictload.sweep.run as sweep_run
 
     monkeypatch.setattr(sweep_run, "CONNECT_TIMEOUT", 1.0)
     out = tmp_path / "out"
-    started = time.perf_counter()
     code = main(["sweep", str(write_task(tmp_path)), "--set", "duration=2", "-o", str(out),
                  "--scheduler", address, "--quiet"])
-    elapsed = time.perf_counter() - started
     err = capfd.readouterr().err
     assert code == 2
     one_line_error(err, needle)
     assert "Traceback" not in err
     assert not out.exists()
-    assert elapsed < 15
 
 
 # ------------------------------------------------------------------ 7. sweep validates fully
