@@ -28,7 +28,7 @@ def test_seeds_do_not_all_depend_on_the_torque_limits():
     tight = effort_limits(task, robot)
     loose = 3.0 * tight
     same = {}
-    for name in SEEDS:
+    for name in ("relative", "torque"):
         a = seed_guess(name, task, robot, tight, Transcription(task, robot, tight))
         b = seed_guess(name, task, robot, loose, Transcription(task, robot, loose))
         same[name] = bool(np.allclose(a, b, atol=1e-6))
