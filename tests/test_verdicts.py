@@ -68,11 +68,18 @@ def independent_torques(robot, P: np.ndarray, task, times: np.ndarray) -> np.nda
     return np.array(out)
 
 
+@pytest.fixture(scope="module")
+def stated_10kn():
+    """The paper's 10 kN task as stated, planned once for the API and the CLI tests."""
+    return plan(load_task(TASKS / "planar3r_pull_10kN.yaml"))
+
+
 @pytest.mark.parametrize("name", ["planar3r_pull_10kN.yaml", pytest.param(
     "planar3r_pull_10kN_fict.yaml", marks=pytest.mark.slow)])
-def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name):
+def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name, request):
     task = load_task(TASKS / name)
-    result = plan(task)
+    result = (request.getfixturevalue("stated_10kn") if name == "planar3r_pull_10kN.yaml"
+              else plan(task))
     assert result.status == "infeasible"
     cert = result.phase1
     assert cert is not None and cert.converged and cert.certified
@@ -206,7 +213,7 @@ def test_a_capped_solve_is_iteration_limit_not_a_verdict(solver):
     assert "max_iter" in result.message or "Iteration limit" in result.message
 
 
-def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
+def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys, monkeypatch, stated_10kn):
     capped = tmp_path / "capped.yaml"
     text = (TASKS / "planar3r_pull_1N.yaml").read_text().replace(
         "../models/planar3r.yaml", str(TASKS.parent / "models" / "planar3r.yaml"))
@@ -217,18 +224,19 @@ def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
                  "--no-plots"]) == 3
     summary = json.loads((tmp_path / "capped" / "summary.json").read_text())
     assert summary["status"] == "iteration_limit"
-    stated = tmp_path / "stated.yaml"
-    stated.write_text((TASKS / "planar3r_pull_10kN.yaml").read_text().replace(
-        "../models/planar3r.yaml", str(TASKS.parent / "models" / "planar3r.yaml")).replace(
-        "samples: 41", "samples: 21"))
+    # The infeasible verdict through the CLI, on the plan solved once for this module.
+    import fictload.planning.planner as planner
+
+    monkeypatch.setattr(planner, "plan", lambda *args, **kwargs: stated_10kn)
+    stated = TASKS / "planar3r_pull_10kN.yaml"
     assert main(["plan", str(stated), "-o", str(tmp_path / "inf"), "-q", "--no-plots"]) == 1
     summary = json.loads((tmp_path / "inf" / "summary.json").read_text())
     assert summary["status"] == "infeasible" and summary["phase1"]["certified"]
     assert summary["phase1"]["binding"][0]["joint"] == "j1"
-    # The certificate at 21 samples (0.00983 measured; 0.00984 at 41), and independently:
-    # the phase-1 motion in summary.json needs that much over joint 1's limit (RNEA).
+    # The certificate (0.00984 measured at 41 samples), and independently: the phase-1
+    # motion in summary.json needs that much over joint 1's limit (RNEA).
     value = summary["phase1"]["value"]
-    assert value == pytest.approx(0.00983, rel=2e-3)
+    assert value == pytest.approx(0.00984, rel=2e-3)
     task = load_task(stated)
     robot, _ = task_models(task)
     times = np.linspace(0, task.duration, task.samples)
