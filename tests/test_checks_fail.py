@@ -18,9 +18,19 @@ from fictload import ConstraintLoadSolver, ExternalLoad, model_from_table
 from fictload.mechanics.verify import Verifier, embed, sine_motion
 from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
 
-PULL = (ExternalLoad("j3_link", force=(-50.0, 0.0, 0.0)),)
-SLIGHTLY_WRONG = (ExternalLoad("j3_link", force=(-50.0 * (1 + 1e-6), 0.0, 0.0)),)
 DURATION = 2.0
+
+
+def pull(expressed_in: str, scale: float = 1.0) -> tuple[ExternalLoad, ...]:
+    """A 50 N pull on link 3: world-fixed along -x, or fixed to the link (off its origin,
+    with a moment), times ``scale``."""
+    if expressed_in == "world":
+        return (ExternalLoad("j3_link", force=(-50.0 * scale, 0.0, 0.0)),)
+    return (ExternalLoad("j3_link", point=(-0.2, 0.05, 0.0), force=(-50.0 * scale, 10.0, 0.0),
+                         moment=(0.0, 0.0, 3.0 * scale), expressed_in="local"),)
+
+
+PULL = pull("world")
 
 
 @pytest.fixture(scope="module")
@@ -40,15 +50,16 @@ def _scaled_column(torques, column: int, factor: float):
     return wrong
 
 
-def _break(verifier: Verifier, check: str) -> None:
+def _break(verifier: Verifier, check: str, expressed_in: str) -> None:
     """Make the one side that ``check`` compares wrong by a relative 1e-6 (1e-4 for the
     replay: its tolerance is an angle after intervals refined down to 12.5 ms, so a torque
     error of 1e-5 relative moves q by 4.2e-7 rad only, measured, and passes)."""
     ext = verifier.extended
+    wrong = pull(expressed_in, 1.0 + 1e-6)
     if check == "torques":  # the extended model sees a slightly different pull
-        verifier.dyn1 = Verifier(verifier.original, ext, SLIGHTLY_WRONG).dyn1
+        verifier.dyn1 = Verifier(verifier.original, ext, wrong).dyn1
     elif check in ("oracle", "balance"):  # constraint loads computed under the wrong pull
-        verifier.loads1 = ConstraintLoadSolver(ext, SLIGHTLY_WRONG)
+        verifier.loads1 = ConstraintLoadSolver(ext, wrong)
     elif check == "replay":  # joint 2's torque off by 1e-4 relative
         verifier.dyn0.torques = _scaled_column(verifier.dyn0.torques, 1, 1.0 + 1e-4)
     elif check == "dae":  # one multiplier off by 1e-6 relative
@@ -56,9 +67,12 @@ def _break(verifier: Verifier, check: str) -> None:
                                                int(ext.fictitious_indices[0]), 1.0 + 1e-6)
 
 
+@pytest.mark.parametrize("expressed_in", ["world", "local"])
 @pytest.mark.parametrize("check", ["torques", "oracle", "replay", "balance", "dae"])
-def test_each_verifier_check_passes_right_and_fails_slightly_wrong(paper_3r, check):
+def test_each_verifier_check_passes_right_and_fails_slightly_wrong(paper_3r, check,
+                                                                   expressed_in):
     _, original, extended, motion = paper_3r
+    loads = pull(expressed_in)
     t = np.linspace(0.0, DURATION, 9)
     q, v, a = motion(t)
 
@@ -67,10 +81,10 @@ def test_each_verifier_check_passes_right_and_fails_slightly_wrong(paper_3r, che
             return verifier.replay(motion, DURATION)
         return getattr(verifier, check)(q, v, a)
 
-    right = run(Verifier(original, extended, PULL))
+    right = run(Verifier(original, extended, loads))
     assert right.passed and right.error <= right.tolerance, right.line()
-    verifier = Verifier(original, extended, PULL)
-    _break(verifier, check)
+    verifier = Verifier(original, extended, loads)
+    _break(verifier, check, expressed_in)
     wrong = run(verifier)
     assert wrong.name == check
     assert not wrong.passed and wrong.error > wrong.tolerance, wrong.line()
@@ -130,3 +144,35 @@ def test_source_split_balance_detects_a_missing_part(paper_3r):
     for dropped in loads.by_source:
         partial = sum(w for name, w in loads.by_source.items() if name != dropped)
         assert np.abs(partial - loads.wrench).max() > 1e-6 * scale, dropped
+
+
+def test_verifier_refuses_models_with_different_real_joints(paper_3r):
+    _, original, _, _ = paper_3r
+    two = model_from_table(dataclasses.replace(bundled_table("planar3r"),
+                                               joints=bundled_table("planar3r").joints[:2]))
+    with pytest.raises(ValueError, match="different real joints"):
+        Verifier(original, two)
+
+
+def test_dae_fails_where_a_joint_moves_no_inertia():
+    """A last link without mass or inertia: the real mass matrix is singular, forward
+    dynamics undefined, and the DAE check says so at the first sample."""
+    table = bundled_table("planar3r")
+    massless = dataclasses.replace(table, joints=(*table.joints[:2], dataclasses.replace(
+        table.joints[2], mass=0.0, inertia=np.zeros((3, 3)))))
+    original = model_from_table(massless)
+    extended = model_from_table(massless, PAPER_3R_FICTITIOUS)
+    q, v, a = sine_motion(original.lower, original.upper, DURATION)(np.linspace(0, 2, 3))
+    check = Verifier(original, extended).dae(q, v, a)
+    assert not check.passed and check.error == float("inf")
+    assert "mass matrix singular in the real joints at sample 0" in check.detail
+
+
+def test_replay_stops_at_its_evaluation_budget(paper_3r, monkeypatch):
+    import fictload.mechanics.verify as verify
+
+    _, original, extended, motion = paper_3r
+    monkeypatch.setattr(verify, "REPLAY_EVALUATIONS", 50)
+    check = Verifier(original, extended, PULL).replay(motion, DURATION)
+    assert not check.passed and check.error == float("inf")
+    assert check.detail.startswith("stopped after 50 evaluations on [0, 0.1] s")
