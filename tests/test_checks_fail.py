@@ -9,8 +9,10 @@ amount (1e-6 or less, three orders above round-off) and must report the failure.
 from __future__ import annotations
 
 import dataclasses
+import re
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from oracles import newton_euler, newton_euler_wrenches, wrench_in_frame
 
@@ -39,6 +41,12 @@ def paper_3r():
     original, extended = model_from_table(table), model_from_table(table, PAPER_3R_FICTITIOUS)
     motion = sine_motion(original.lower, original.upper, DURATION)
     return table, original, extended, motion
+
+
+UNITS = {"torques": (1e-9, "relative"), "oracle": (1e-9, "relative"),
+         "replay": (1e-6, "rad (max |q_replay - q|)"), "balance": (1e-9, "relative"),
+         "dae": (1e-8, "relative")}
+"""Each check's tolerance and what its error measures (the module docstring)."""
 
 
 def _scaled_column(torques, column: int, factor: float):
@@ -83,6 +91,9 @@ def test_each_verifier_check_passes_right_and_fails_slightly_wrong(paper_3r, che
 
     right = run(Verifier(original, extended, loads))
     assert right.passed and right.error <= right.tolerance, right.line()
+    assert (right.tolerance, right.unit) == UNITS[check]
+    assert right.line().startswith(f"PASS {check:<8} {right.error:9.2e} <= "
+                                   f"{right.tolerance:.0e} {right.unit}: ")
     verifier = Verifier(original, extended, loads)
     _break(verifier, check, expressed_in)
     wrong = run(verifier)
@@ -176,3 +187,36 @@ def test_replay_stops_at_its_evaluation_budget(paper_3r, monkeypatch):
     check = Verifier(original, extended, PULL).replay(motion, DURATION)
     assert not check.passed and check.error == float("inf")
     assert check.detail.startswith("stopped after 50 evaluations on [0, 0.1] s")
+
+
+def test_passing_details_report_the_measured_quantities(paper_3r):
+    """The detail lines report what was measured: the DAE's residuals at round-off, the
+    replay's evaluation count (its budget is 100 000)."""
+    _, original, extended, motion = paper_3r
+    q, v, a = motion(np.linspace(0.0, DURATION, 5))
+    verifier = Verifier(original, extended, PULL)
+    dae = verifier.dae(q, v, a)
+    found = re.search(r"max \|q'' error\| (\S+), max \|lambda \+ tau_fict\| (\S+);", dae.detail)
+    assert found, dae.detail
+    assert float(found.group(1)) < 1e-8 and float(found.group(2)) < 1e-8
+    replay = verifier.replay(motion, DURATION)
+    evaluations = int(re.search(r"; (\d+) evaluations$", replay.detail).group(1))
+    assert 20 * 10 < evaluations < 100_000, replay.detail
+
+
+def test_regular_sine_motion_reports_its_seed_and_condition(paper_3r):
+    """The condition number it returns is the largest cond(M) over its samples (an
+    independent CRBA), and the motion is the seed's sine motion."""
+    from fictload.mechanics.verify import regular_sine_motion
+
+    _, original, _, _ = paper_3r
+    motion, seed, condition = regular_sine_motion(original, DURATION)
+    t = np.linspace(0.0, DURATION, 201)  # its default samples
+    q = motion(t)[0]
+    conds = []
+    for qk in q:
+        mass = pin.crba(original.model, original.model.createData(), qk)
+        conds.append(np.linalg.cond(np.triu(mass) + np.triu(mass, 1).T))
+    assert condition == pytest.approx(max(conds), rel=1e-9) and condition > 1.0
+    np.testing.assert_array_equal(q, sine_motion(original.lower, original.upper, DURATION,
+                                                 seed)(t)[0])

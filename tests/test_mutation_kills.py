@@ -1,2 +1,133 @@
-"""Tests written to kill surviving mutants (scripts/mutation, benchmarks/mutation.md): each
-pins a requirement that the rest of the suite left open."""
+"""Tests written against mutants that survived (scripts/mutation, benchmarks/mutation.md):
+each pins a requirement that the rest of the suite left open.
+
+The static analysis behind the feasibility screen is checked here against closed forms of
+the planar 3R (the paper's arm): static torques by hand, and the best margin and the
+least-torque posture on a point by a brute-force scan of the one redundant angle.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from oracles import planar_gravity
+
+from fictload import ExternalLoad, model_from_table
+from fictload.mechanics.statics import StaticAnalysis
+from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
+
+LIMITS = np.array([8500.0, 4300.0, 1500.0])
+PULL = np.array([-1e4, 0.0, 0.0])
+TARGET = np.array([2.0, 0.5, 0.0])
+
+
+@pytest.fixture(scope="module")
+def statics():
+    robot = model_from_table(bundled_table("planar3r"), PAPER_3R_FICTITIOUS)
+    effort = np.full(robot.nv, np.inf)
+    effort[robot.real_indices] = LIMITS
+    return StaticAnalysis(robot, (ExternalLoad("j3_link", force=tuple(PULL)),), "j3_link",
+                          np.zeros(3), effort)
+
+
+def hand_torques(q: np.ndarray) -> np.ndarray:
+    """Static torques of the 3R holding the 10 kN pull at its tip, by hand, (..., 3):
+    gravity (closed form) minus the pull's moment about each joint."""
+    q = np.atleast_2d(q)
+    phi = np.cumsum(q, axis=1)
+    joints = np.concatenate([np.zeros((len(q), 1, 2)), np.cumsum(
+        np.stack([np.cos(phi), np.sin(phi)], axis=2), axis=1)], axis=1)
+    lever = joints[:, 3:4, :] - joints[:, :3, :]
+    moment = lever[..., 0] * PULL[1] - lever[..., 1] * PULL[0]
+    gravity = np.array([planar_gravity(qk, [1, 1, 1], [10, 10, 10], [0.5, 0.5, 0.5])
+                        for qk in q])
+    return gravity - moment
+
+
+def postures_on(target: np.ndarray, count: int = 20001) -> np.ndarray:
+    """Every posture (both elbows) with the tip on ``target``, by the last link's angle."""
+    out = []
+    for phi in np.linspace(-math.pi, math.pi, count):
+        wrist = target[:2] - [math.cos(phi), math.sin(phi)]
+        d2 = float(wrist @ wrist)
+        c2 = (d2 - 2.0) / 2.0
+        if abs(c2) > 1.0:
+            continue
+        for q2 in (math.acos(c2), -math.acos(c2)):
+            q1 = math.atan2(wrist[1], wrist[0]) - math.atan2(math.sin(q2), 1 + math.cos(q2))
+            out.append([q1, q2, phi - q1 - q2])
+    q = np.array(out)
+    return (q + math.pi) % (2 * math.pi) - math.pi
+
+
+def test_static_torques_match_the_hand_computation(statics):
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(-math.pi, math.pi, size=(5, 3)):
+        tau, dtau = statics.static_torque(q)
+        np.testing.assert_allclose(tau, hand_torques(q)[0], rtol=1e-10, atol=1e-8)
+        h = 1e-6
+        fd = np.stack([(hand_torques(q + h * e)[0] - hand_torques(q - h * e)[0]) / (2 * h)
+                       for e in np.eye(3)], axis=1)
+        np.testing.assert_allclose(dtau, fd, rtol=1e-6, atol=1e-3)
+
+
+def test_best_static_margin_on_a_point_matches_a_brute_force_scan(statics):
+    """The best margin over the postures on the point is the scan's best (to its 3e-4 rad
+    resolution); its posture is on the point, and its joint and torques are its own."""
+    q = postures_on(TARGET)
+    ratios = np.abs(hand_torques(q)) / LIMITS
+    scanned = float((1 - ratios.max(axis=1)).max())
+    best = statics.margin(TARGET, statics.seeds())
+    assert best is not None
+    assert best.margin == pytest.approx(scanned, abs=1e-3)
+    assert best.position_error < 1e-6
+    np.testing.assert_allclose(best.tau, hand_torques(best.q)[0], rtol=1e-9, atol=1e-6)
+    worst = np.abs(best.tau) / LIMITS
+    assert best.margin == pytest.approx(1 - worst.max(), abs=1e-12)
+    assert best.joint == f"j{int(np.argmax(worst)) + 1}"
+    assert set(best.binding) == {f"j{i + 1}" for i in np.flatnonzero(worst >= worst.max()
+                                                                          - 1e-4)}
+
+
+def test_margin_is_none_out_of_reach(statics):
+    assert statics.margin(np.array([3.5, 0.0, 0.0]), statics.seeds()) is None
+
+
+def test_least_torque_posture_matches_a_brute_force_scan(statics):
+    """ik: the posture on the point with the least sum of squared relative torques."""
+    q = postures_on(TARGET)
+    cost = ((hand_torques(q) / LIMITS) ** 2).sum(axis=1)
+    found = statics.ik(TARGET, statics.seeds())
+    assert found is not None
+    assert np.linalg.norm(statics.position(found)[0] - TARGET) < 1e-6
+    assert ((hand_torques(found)[0] / LIMITS) ** 2).sum() == pytest.approx(cost.min(),
+                                                                           rel=1e-4)
+
+
+def test_seeds_are_deterministic_and_inside_the_limits(statics):
+    first, again = statics.seeds(count=6, rng_seed=3), statics.seeds(count=6, rng_seed=3)
+    assert len(first) == 6
+    np.testing.assert_array_equal(np.array(first), np.array(again))
+    np.testing.assert_array_equal(first[0], np.zeros(3))  # the middle of [-pi, pi]
+    assert all(np.all(np.abs(s) <= math.pi) for s in first)
+    assert len({s.tobytes() for s in first}) == 6
+
+
+def test_end_effector_jacobian_matches_pinocchio(statics):
+    robot = statics.robot
+    q = np.array([0.3, -0.7, 1.1])
+    point, jac = statics.position(q)
+    model, data = robot.model, robot.model.createData()
+    full = np.zeros(robot.nv)
+    full[robot.real_indices] = q
+    pin.framesForwardKinematics(model, data, full)
+    np.testing.assert_allclose(point, data.oMf[model.getFrameId("j3_link")].translation,
+                               atol=1e-12)
+    h = 1e-7
+    fd = np.stack([(statics.position(q + h * e)[0] - statics.position(q - h * e)[0]) / (2 * h)
+                   for e in np.eye(3)], axis=1)
+    np.testing.assert_allclose(jac, fd, atol=1e-7)
+    np.testing.assert_array_equal(statics.axes, [0, 1])  # a planar arm moves in x and y
