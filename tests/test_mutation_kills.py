@@ -131,3 +131,14 @@ def test_end_effector_jacobian_matches_pinocchio(statics):
                    for e in np.eye(3)], axis=1)
     np.testing.assert_allclose(jac, fd, atol=1e-7)
     np.testing.assert_array_equal(statics.axes, [0, 1])  # a planar arm moves in x and y
+
+
+def test_ik_rescues_a_stopped_slsqp_by_projection(statics, monkeypatch):
+    """When SLSQP stops off the point (its cap, as on 30-link chains), the stopped postures
+    are projected onto it: the posture returned is on the point."""
+    import fictload.mechanics.statics as module
+
+    monkeypatch.setattr(module, "COLD_ITERATIONS", 1)
+    found = statics.ik(TARGET, statics.seeds())
+    assert found is not None
+    assert np.linalg.norm(statics.position(found)[0] - TARGET) < 1e-6
