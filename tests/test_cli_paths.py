@@ -163,3 +163,29 @@ def test_view_of_a_corrupted_folder_exits_2_and_writes_nothing(planned_folder, t
 def test_view_of_no_folder_exits_2(tmp_path, capsys):
     assert main(["view", str(tmp_path / "nowhere")]) == 2
     assert "no such folder" in capsys.readouterr().err
+
+
+def test_write_view_takes_a_folder_path_or_a_scene_alike(planned_folder, tmp_path):
+    from fictload.view import write_view
+
+    folder, _ = planned_folder
+    by_path = write_view(str(folder), tmp_path / "a.html").read_text()
+    by_scene = write_view(scene_from_outdir(folder), tmp_path / "b.html").read_text()
+    # The same scene either way; only the viewer objects' random UUIDs differ.
+    assert len(by_path) == len(by_scene) > 10_000 and by_path.startswith("<!DOCTYPE html>")
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("loads: [{force: [1, 0, 0]}]\n", "loads[0].link"),
+    ("loads: {link: j3_link}\n", "'loads'"),
+    ("loads: [\n", "not valid YAML"),
+])
+def test_bad_loads_files_exit_2_naming_the_file(tmp_path, capsys, text, message):
+    bad = tmp_path / "loads.yaml"
+    bad.write_text(text)
+    out = tmp_path / "out.csv"
+    assert main(["loads", str(PLANAR3R), "--motion", str(RECORDED), "-f", "j3",
+                 "--loads", str(bad), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(bad) in err and message in err, err
+    assert not out.exists()
