@@ -142,3 +142,83 @@ def test_ik_rescues_a_stopped_slsqp_by_projection(statics, monkeypatch):
     found = statics.ik(TARGET, statics.seeds())
     assert found is not None
     assert np.linalg.norm(statics.position(found)[0] - TARGET) < 1e-6
+
+
+# ------------------------------------------------------------------ phase-1 results
+
+
+def _phase1_result(times, value=0.02, converged=True):
+    from fictload.planning.feasibility import BindingRow, Phase1Result
+
+    rows = tuple(BindingRow("torque", "j1", t, 0.01 + 0.001 * k, 1.0 / len(times))
+                 for k, t in enumerate(times))
+    return Phase1Result(value=value, converged=converged, tolerance=1e-5, x=np.zeros(3),
+                        binding=(*rows, BindingRow("path", "", 0.5, 0.2, 0.0)),
+                        excess={"torque j1": 0.01 + 0.001 * (len(times) - 1)}, iterations=7,
+                        wall_time=0.5, solver_message="converged")
+
+
+@pytest.mark.parametrize(("count", "tail"), [(6, ""), (7, ", ...")])
+def test_phase1_where_lists_six_times_at_most(count, tail):
+    times = [0.1 * (k + 1) for k in range(count)]
+    result = _phase1_result(times)
+    shown = ", ".join(f"{t:.3g}" for t in times[:6]) + tail
+    worst = 100 * (0.01 + 0.001 * (count - 1))
+    assert result.where() == (f"torque j1 ({worst:.3g} % over, at t = {shown} s); "
+                              "path (20 % over, at t = 0.5 s)")
+    assert result.where(rows=1).startswith("torque j1 (") and "path" not in result.where(1)
+
+
+def test_phase1_summary_entry_holds_every_field():
+    result = _phase1_result([0.2, 0.4])
+    entry = result.as_dict()
+    assert entry == {
+        "value": 0.02, "converged": True, "certified": True, "tolerance": 1e-5,
+        "iterations": 7, "wall_time_s": 0.5, "message": result.message(),
+        "excess": {"torque j1": 0.011},
+        "binding": [{"kind": "torque", "joint": "j1", "time": 0.2, "excess": 0.01,
+                     "weight": 0.5},
+                    {"kind": "torque", "joint": "j1", "time": 0.4, "excess": 0.011,
+                     "weight": 0.5},
+                    {"kind": "path", "joint": None, "time": 0.5, "excess": 0.2,
+                     "weight": 0.0}]}
+    assert "(converged, 7 iterations)" in result.message()
+    assert result.message().endswith("(not a global proof)")
+    uncertain = _phase1_result([0.2], converged=False)
+    assert not uncertain.certified and not uncertain.feasible
+    assert "(not converged, 7 iterations)" in uncertain.message()
+    assert "certificate" not in uncertain.message()
+    met = _phase1_result([0.2], value=1e-5)
+    assert met.feasible and not met.certified
+    assert met.message() == ("phase-1 found a motion meeting every constraint (largest "
+                             "violation 1e-05 <= 1e-05)")
+
+
+def test_phase1_certificate_weights_share_the_multipliers_and_progress_is_reported():
+    """The impossible |F_j3| <= 95 N bound: binding weights are shares (sum 1, largest
+    first), the excess is in the bound's unit, and phase-1 says where it is going."""
+    from helpers import TASKS
+
+    from fictload import load_task
+    from fictload.planning.feasibility import phase1
+    from fictload.planning.guess import initial_guess
+    from fictload.planning.planner import effort_limits
+    from fictload.planning.task import task_models
+    from fictload.planning.transcription import Transcription
+
+    task = load_task(TASKS / "planar3r_pull_1N_fict.yaml").with_changes(
+        samples=11, constraint_load_limits={"j3": {"force": 95.0}})
+    robot, _ = task_models(task)
+    effort = effort_limits(task, robot)
+    tr = Transcription(task, robot, effort)
+    lines: list[str] = []
+    result = phase1(tr, initial_guess(task, robot, effort, tr), 1e-5, progress=lines.append)
+    assert result.certified and lines and lines[0].startswith("phase-1: minimising")
+    weights = [row.weight for row in result.binding]
+    assert sum(weights) == pytest.approx(1.0, abs=1e-12)
+    assert weights == sorted(weights, reverse=True) and all(w > 0 for w in weights)
+    assert {row.kind for row in result.binding} == {"constraint_force"}
+    # 98.1 N of weight on average against 95 N: at least 3.3 % over somewhere.
+    assert result.excess["constraint_force j3"] >= 98.1 / 95 - 1 - 1e-3
+    c, _, lower, upper = tr.inequalities(result.x[:tr.n])
+    assert np.maximum(c - upper, lower - c).max() == pytest.approx(result.value, rel=1e-6)
