@@ -160,3 +160,30 @@ def test_proxsuite_success_with_a_non_finite_solution_raises(monkeypatch):
         qp.solve(np.eye(2), np.zeros(2), np.zeros((0, 2)), np.zeros(0),
                  np.array([[1.0, 1.0]]), np.array([-1.0]), np.array([1.0]),
                  -5 * np.ones(2), 5 * np.ones(2))
+
+
+def _rows(c_eq, J_eq, c_in, J_in):
+    """A constraint callback returning fixed arrays (of whatever shape)."""
+    return lambda x: (np.asarray(c_eq, float), np.asarray(J_eq, float),
+                      np.asarray(c_in, float), np.asarray(J_in, float))
+
+
+WRONG_SHAPES = {
+    "objective gradient": NLPProblem(n=2, objective=lambda x: (float(x @ x), np.zeros(3))),
+    "residual Jacobian": NLPProblem(n=2, residual=lambda x: (x, np.zeros((2, 3)))),
+    "c_eq": NLPProblem(n=2, objective=bowl, n_eq=1, n_in=1,
+                       constraints=_rows(np.zeros(2), np.zeros((1, 2)), [0.0], [[0.0, 0.0]])),
+    "J_eq": NLPProblem(n=2, objective=bowl, n_eq=1, n_in=1,
+                       constraints=_rows([0.0], np.zeros((2, 2)), [0.0], [[0.0, 0.0]])),
+    "c_in": NLPProblem(n=2, objective=bowl, n_eq=1, n_in=1,
+                       constraints=_rows([0.0], [[0.0, 0.0]], np.zeros(2), [[0.0, 0.0]])),
+    "J_in": NLPProblem(n=2, objective=bowl, n_eq=1, n_in=1,
+                       constraints=_rows([0.0], [[0.0, 0.0]], [0.0], np.zeros((1, 3)))),
+}
+
+
+@pytest.mark.parametrize("name", list(WRONG_SHAPES))
+def test_callbacks_of_the_wrong_shape_are_named(name):
+    """A callback returning the wrong shape is refused naming the array and its shape."""
+    with pytest.raises(ValueError, match=rf"^{name} must have shape \("):
+        solve_sqp(WRONG_SHAPES[name], X0.copy())
