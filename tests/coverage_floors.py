@@ -22,8 +22,12 @@ EXEMPT = ("fictload/benchmarks/", "fictload/paper.py")
 """Benchmark and reproduction runners (scripts/bench_*.py, scripts/make_figures.py): they
 are measured, but timed runs are their tests, not the suite."""
 
-GAPS: dict[str, float] = {}
-"""User-facing modules measured below :data:`MODULE_FLOOR` (module -> its floor [%])."""
+GAPS: dict[str, float] = {"fictload/view/browser.py": 60.0}
+"""User-facing modules measured below :data:`MODULE_FLOOR` (module -> its floor [%]).
+
+``view/browser.py`` (60.2 % measured): the headless-Chromium screenshot path runs in the
+slow view test only, and its error branches (no browser, a page that does not load) in no
+test; it belongs to the view's owners."""
 
 
 def main() -> int:
