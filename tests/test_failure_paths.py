@@ -187,3 +187,30 @@ def test_callbacks_of_the_wrong_shape_are_named(name):
     """A callback returning the wrong shape is refused naming the array and its shape."""
     with pytest.raises(ValueError, match=rf"^{name} must have shape \("):
         solve_sqp(WRONG_SHAPES[name], X0.copy())
+
+
+def test_slsqp_progress_records_have_no_sqp_only_fields():
+    """SLSQP's progress records: the fields SciPy does not report are NaN, and every record
+    formats as a progress line."""
+    from test_sqp import hs071
+
+    problem, x0 = hs071()
+    seen = []
+    solve_slsqp(problem, x0, SQPOptions(callback=seen.append))
+    assert seen and all(np.isnan(info.penalty) for info in seen)
+    assert all(isinstance(info.format(), str) for info in seen)
+
+
+def test_a_tied_group_at_its_lower_bound_puts_the_multiplier_on_its_tightest_member():
+    """x0 = x1 (an equality row that only ties them), pulled below both lower bounds
+    (-1 and -0.5): the group stops at -0.5, and only x1's bound carries a multiplier."""
+    qp = DenseQP(2, 1, 0, tol=1e-10)
+    sol = qp.solve(np.eye(2), np.array([4.0, 4.0]), np.array([[1.0, -1.0]]), np.zeros(1),
+                   np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.array([-1.0, -0.5]),
+                   np.array([5.0, 5.0]))
+    assert sol.solved
+    np.testing.assert_allclose(sol.x, [-0.5, -0.5], atol=1e-9)
+    assert sol.z_box[0] == 0.0 and sol.z_box[1] < 0.0
+    # Stationarity with the multipliers as returned: H x + g + A'y + z_box = 0.
+    np.testing.assert_allclose(sol.x + 4.0 + np.array([1.0, -1.0]) * sol.y[0] + sol.z_box,
+                               0.0, atol=1e-8)

@@ -203,6 +203,16 @@ def test_refusals_explain_and_their_suggestions_work_on_the_3r(components, side)
     with pytest.raises(ExtensionError) as refused:
         extend(table, [request])
     _assert_refusal_explains(table, request, str(refused.value))
+    if side == "child":  # the reason, in the words of the refusal
+        assert ("in standard DH the last row of the group must end at DH frame {i}, whose x "
+                "axis (x of the reporting frame) has to be perpendicular to that row's axis, "
+                "so the set must include a component along y or z") in str(refused.value)
+
+
+def test_unknown_components_list_the_known_ones():
+    with pytest.raises(ExtensionError, match=r"unknown component 'fw' at joint j3; expected "
+                       r"some of fx, fy, fz, mx, my, mz"):
+        extend(bundled_table("planar3r"), [FictitiousRequest("j3", ("fw",))])
 
 
 @PROPERTY

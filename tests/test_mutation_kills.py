@@ -222,3 +222,34 @@ def test_phase1_certificate_weights_share_the_multipliers_and_progress_is_report
     assert result.excess["constraint_force j3"] >= 98.1 / 95 - 1 - 1e-3
     c, _, lower, upper = tr.inequalities(result.x[:tr.n])
     assert np.maximum(c - upper, lower - c).max() == pytest.approx(result.value, rel=1e-6)
+
+
+def test_phase1_problem_keeps_the_bounds_and_starts_inside_them():
+    """The phase-1 NLP over w = [x, t]: the transcription's variable bounds and t >= 0; a
+    start outside the bounds is clipped into them, t starts at its largest violation."""
+    from helpers import TASKS
+
+    from fictload import load_task
+    from fictload.planning.feasibility import phase1, phase1_problem
+    from fictload.planning.planner import effort_limits
+    from fictload.planning.task import task_models
+    from fictload.planning.transcription import BIG, Transcription
+
+    task = load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(samples=11)
+    robot, _ = task_models(task)
+    tr = Transcription(task, robot, effort_limits(task, robot))
+    lb, ub = tr.bounds()
+    outside = np.where(ub < BIG, ub + 1.0, 1.0)
+    problem, w0, rows = phase1_problem(tr, outside)
+    finite = ub < BIG
+    np.testing.assert_array_equal(problem.ub[:tr.n][finite], ub[finite])
+    np.testing.assert_array_equal(problem.lb[:tr.n][lb > -BIG], lb[lb > -BIG])
+    assert problem.lb[tr.n] == 0.0 and problem.ub[tr.n] == np.inf
+    np.testing.assert_array_equal(w0[:tr.n], np.clip(outside, problem.lb[:tr.n],
+                                                     problem.ub[:tr.n]))
+    c, _, lower, upper = tr.inequalities(outside)
+    assert w0[tr.n] == pytest.approx(max(0.0, float(np.maximum(c - upper, lower - c)[rows]
+                                                   .max())), rel=1e-12)
+    # Its cap is honoured: three iterations from far off end unconverged within three.
+    capped = phase1(tr, outside, 1e-5, max_iter=3)
+    assert capped.iterations <= 3 and not capped.converged
