@@ -214,6 +214,10 @@ def test_phase1_certificate_weights_share_the_multipliers_and_progress_is_report
     lines: list[str] = []
     result = phase1(tr, initial_guess(task, robot, effort, tr), 1e-5, progress=lines.append)
     assert result.certified and lines and lines[0].startswith("phase-1: minimising")
+    # Evaluation counts at most once a second, not at every evaluation.
+    counts = [line for line in lines if line.endswith(tuple("0123456789")) and
+              " evaluations, largest scaled violation " in line]
+    assert len(counts) <= result.wall_time + 1, counts[:3]
     weights = [row.weight for row in result.binding]
     assert sum(weights) == pytest.approx(1.0, abs=1e-12)
     assert weights == sorted(weights, reverse=True) and all(w > 0 for w in weights)
@@ -253,3 +257,26 @@ def test_phase1_problem_keeps_the_bounds_and_starts_inside_them():
     # Its cap is honoured: three iterations from far off end unconverged within three.
     capped = phase1(tr, outside, 1e-5, max_iter=3)
     assert capped.iterations <= 3 and not capped.converged
+
+
+def test_phase1_problem_turns_the_transcriptions_big_bounds_into_infinities():
+    """Bounds at +-BIG (the transcription's 'no bound') are infinite in the phase-1 NLP."""
+    from helpers import TASKS
+
+    from fictload import load_task
+    from fictload.planning.feasibility import phase1_problem
+    from fictload.planning.planner import effort_limits
+    from fictload.planning.task import task_models
+    from fictload.planning.transcription import BIG, Transcription
+
+    task = load_task(TASKS / "planar3r_pull_1N.yaml").with_changes(samples=11)
+    robot, _ = task_models(task)
+    tr = Transcription(task, robot, effort_limits(task, robot))
+    lb, ub = tr.bounds()
+    lb, ub = lb.copy(), ub.copy()
+    lb[0], ub[0], lb[1], ub[1] = -BIG, BIG, -2 * BIG, 2 * BIG
+    tr.bounds = lambda: (lb, ub)
+    problem, _, _ = phase1_problem(tr, np.zeros(tr.n))
+    assert problem.lb[:2].tolist() == [-np.inf, -np.inf]
+    assert problem.ub[:2].tolist() == [np.inf, np.inf]
+    np.testing.assert_array_equal(problem.lb[2:tr.n], lb[2:])
