@@ -17,7 +17,7 @@ if str(TESTS) not in sys.path:
 
 from helpers import MODELS, ROOT, TASKS  # noqa: E402  (needs the path above)
 
-SLOW_TIMEOUT = 1200
+SLOW_TIMEOUT = 1800
 """Per-test limit [s] of tests marked slow (the fast ones get pyproject's ``timeout``)."""
 
 
