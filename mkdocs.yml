@@ -88,6 +88,8 @@ nav:
       - "Record: dynamics": benchmarks/dynamics.md
       - "Record: solver tuning": benchmarks/solver-tuning.md
       - "Record: sweep": benchmarks/sweep.md
+      - "Record: coverage": benchmarks/coverage.md
+      - "Record: mutation": benchmarks/mutation.md
   - API reference:
       - Overview: reference/index.md
       - Robot models: reference/robot.md
@@ -96,5 +98,7 @@ nav:
       - Solvers: reference/solvers.md
       - View and sweeps: reference/applications.md
       - Errors: reference/errors.md
-  - Development: development.md
+  - Development:
+      - Development: development.md
+      - Testing: testing.md
   - Changelog: changelog.md

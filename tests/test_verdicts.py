@@ -68,11 +68,18 @@ def independent_torques(robot, P: np.ndarray, task, times: np.ndarray) -> np.nda
     return np.array(out)
 
 
+@pytest.fixture(scope="module")
+def stated_10kn():
+    """The paper's 10 kN task as stated, planned once for the API and the CLI tests."""
+    return plan(load_task(TASKS / "planar3r_pull_10kN.yaml"))
+
+
 @pytest.mark.parametrize("name", ["planar3r_pull_10kN.yaml", pytest.param(
     "planar3r_pull_10kN_fict.yaml", marks=pytest.mark.slow)])
-def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name):
+def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name, request):
     task = load_task(TASKS / name)
-    result = plan(task)
+    result = (request.getfixturevalue("stated_10kn") if name == "planar3r_pull_10kN.yaml"
+              else plan(task))
     assert result.status == "infeasible"
     cert = result.phase1
     assert cert is not None and cert.converged and cert.certified
@@ -82,6 +89,12 @@ def test_paper_10kN_as_stated_is_infeasible_on_the_dynamic_certificate(name):
     assert cert.excess["torque j1"] == pytest.approx(cert.value, rel=1e-3)
     for text in ("phase-1", "torque j1", "not a global proof", "static screen flags"):
         assert text in result.message
+    # The static screen's diagnosis rides along: joint 1, 0.97 % short at t = 2 s.
+    screen = result.diagnosis
+    assert screen is not None and not screen.feasible
+    assert screen.joints[screen.worst] == "j1" and "j1" in screen.binding[screen.worst]
+    assert screen.margins[screen.worst] == pytest.approx(-0.009713, abs=2e-6)
+    assert "joint j1" in result.message
     # Independently: the phase-1 motion's torques by RNEA at the samples exceed joint 1's
     # limit by t* and no other limit by more.
     times = np.linspace(0, task.duration, task.samples)
@@ -200,7 +213,7 @@ def test_a_capped_solve_is_iteration_limit_not_a_verdict(solver):
     assert "max_iter" in result.message or "Iteration limit" in result.message
 
 
-def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
+def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys, monkeypatch, stated_10kn):
     capped = tmp_path / "capped.yaml"
     text = (TASKS / "planar3r_pull_1N.yaml").read_text().replace(
         "../models/planar3r.yaml", str(TASKS.parent / "models" / "planar3r.yaml"))
@@ -211,13 +224,22 @@ def test_cli_exit_codes_tell_the_verdict(tmp_path, capsys):
                  "--no-plots"]) == 3
     summary = json.loads((tmp_path / "capped" / "summary.json").read_text())
     assert summary["status"] == "iteration_limit"
-    stated = tmp_path / "stated.yaml"
-    stated.write_text((TASKS / "planar3r_pull_10kN.yaml").read_text().replace(
-        "../models/planar3r.yaml", str(TASKS.parent / "models" / "planar3r.yaml")).replace(
-        "samples: 41", "samples: 21"))
+    # The infeasible verdict through the CLI, on the plan solved once for this module.
+    import fictload.planning.planner as planner
+
+    monkeypatch.setattr(planner, "plan", lambda *args, **kwargs: stated_10kn)
+    stated = TASKS / "planar3r_pull_10kN.yaml"
     assert main(["plan", str(stated), "-o", str(tmp_path / "inf"), "-q", "--no-plots"]) == 1
     summary = json.loads((tmp_path / "inf" / "summary.json").read_text())
     assert summary["status"] == "infeasible" and summary["phase1"]["certified"]
     assert summary["phase1"]["binding"][0]["joint"] == "j1"
-    assert 0.003 < summary["phase1"]["value"] < 0.0105
+    # The certificate (0.00984 measured at 41 samples), and independently: the phase-1
+    # motion in summary.json needs that much over joint 1's limit (RNEA).
+    value = summary["phase1"]["value"]
+    assert value == pytest.approx(0.00984, rel=2e-3)
+    task = load_task(stated)
+    robot, _ = task_models(task)
+    times = np.linspace(0, task.duration, task.samples)
+    tau = independent_torques(robot, np.array(summary["spline"]["values"]), task, times)
+    assert np.abs(tau[:, 0]).max() / 8500.0 - 1 == pytest.approx(value, rel=1e-3)
     capsys.readouterr()
