@@ -43,7 +43,8 @@ def test_core_dependencies_are_only_for_models_loads_and_planning():
 
 def test_every_extra_is_declared_and_the_test_extra_holds_them_all():
     extras = PROJECT["optional-dependencies"]
-    assert set(EXTRAS) | {"test"} == set(extras)
+    # 'mutation' (mutmut, scripts/mutation) is a developer's tool, deliberately outside 'test'.
+    assert set(EXTRAS) | {"test", "mutation"} == set(extras)
     for extra, modules in EXTRAS.items():
         names = {requirement_name(r) for r in extras[extra]}
         # The import name of each module is what the extra installs (dask[distributed] too).
