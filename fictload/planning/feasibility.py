@@ -16,6 +16,20 @@ smallest largest violation any motion near the start can reach. A converged phas
 neighbourhood it explored* meets the task; it is a local certificate, not a global proof
 (a different basin could hold a feasible motion), and messages say so.
 
+The geometric rows (:data:`HELD`: the path tube and the orientation cone) are held as
+constraints, relaxed by half the tolerance (:data:`HELD_SHARE`), and ``t`` bounds the
+others (torques, torque-speed curves, constraint loads): with one ``t`` for every row, a
+constraint-load bound far below what the motion needs (the 3R 1 N task with
+``|F_j3| <= 5 N``: ``t*`` ~ 384 in the squared scaled unit) let the phase-1 trade the load
+against the path, 385 half-widths (0.2 m) off it, and SLSQP did not converge in 300
+iterations; with the path held it converges. The claim is then: no motion near the
+explored one has its geometric rows within half the tolerance and the others within it.
+The planner's tolerance is ten times the solver's, so that still covers every motion the
+solver counts feasible. (Relaxed by the whole tolerance, SLSQP left the path rows
+1e-5 + 2e-11 off, and a feasible point failed the feasibility test.) Only when the
+geometric rows cannot be held from the start (a path out of reach) does the phase-1 fall
+back on one ``t`` for every row.
+
 The rows that bind at the phase-1 optimum (nonzero multipliers) say where and why: joint,
 constraint kind and time.
 
@@ -27,7 +41,9 @@ at their iteration cap.
 
 from __future__ import annotations
 
+import dataclasses
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -39,6 +55,14 @@ from .transcription import BIG, Transcription
 
 #: Multipliers below this fraction of the largest count as not binding.
 BINDING_SHARE = 1e-3
+#: Constraint kinds held as constraints (near their bounds) rather than bounded by ``t``.
+HELD = ("path", "orientation")
+#: The held rows' relaxation, as a share of the tolerance.
+HELD_SHARE = 0.5
+#: Phase-1 results per transcription and start: the SQP's feasibility restoration and the
+#: verdict stage ask for the same solve from the same point.
+_MEMO: weakref.WeakKeyDictionary[Transcription, dict[tuple, Phase1Result]] = \
+    weakref.WeakKeyDictionary()
 
 
 @dataclass(frozen=True)
@@ -81,6 +105,13 @@ class Phase1Result:
         iterations: Phase-1 iterations.
         wall_time: Phase-1 wall time [s].
         solver_message: What the phase-1 solver said.
+        held: Constraint kinds held within :data:`HELD_SHARE` of the tolerance rather than
+            bounded by ``t``.
+        held_excess: Largest violation of a held row at ``x`` (scaled units).
+        start: The start the phase-1 ran from (set by the verdict stage,
+            :mod:`fictload.planning.verdict`).
+        starts: How many starts' phase-1 solves this one is the best of.
+        start_x: The point the phase-1 started from (free vector), shape (n,).
     """
 
     value: float
@@ -92,6 +123,11 @@ class Phase1Result:
     iterations: int
     wall_time: float
     solver_message: str
+    held: tuple[str, ...] = ()
+    held_excess: float = 0.0
+    start: str = ""
+    starts: int = 1
+    start_x: np.ndarray | None = None
 
     @property
     def certified(self) -> bool:
@@ -101,7 +137,7 @@ class Phase1Result:
     @property
     def feasible(self) -> bool:
         """The phase-1 found a point meeting every constraint within tolerance."""
-        return self.value <= self.tolerance
+        return self.value <= self.tolerance and self.held_excess <= self.tolerance
 
     def where(self, rows: int = 3) -> str:
         """The binding constraints in words: ``torque j1 at t = 1.7, 1.9 s; ...``."""
@@ -123,10 +159,18 @@ class Phase1Result:
             return (f"phase-1 found a motion meeting every constraint (largest violation "
                     f"{self.value:.2g} <= {self.tolerance:.2g})")
         kind = "converged" if self.converged else "not converged"
-        text = (f"phase-1 ({kind}, {self.iterations} iterations): the least largest scaled "
-                f"violation reached is {self.value:.3g}; binding: {self.where()}")
+        held = (f" ({' and '.join(self.held)} held within half the tolerance)" if self.held
+                else "")
+        origin = f" from {self.start}" if self.start else ""
+        if self.starts > 1:
+            origin = (f" from each of {self.starts} starts (the least from {self.start})"
+                      if self.start else f" from each of {self.starts} starts")
+        text = (f"phase-1{origin} ({kind}, {self.iterations} iterations): the least largest "
+                f"scaled violation reached{held} is {self.value:.3g}; binding: "
+                f"{self.where()}")
         if self.certified:
-            text += ("; a local certificate: no motion near the explored one meets the task "
+            near = "the explored ones" if self.starts > 1 else "the explored one"
+            text += (f"; a local certificate: no motion near {near} meets the task "
                      "(not a global proof)")
         return text
 
@@ -134,6 +178,7 @@ class Phase1Result:
         """For ``summary.json``."""
         return {"value": self.value, "converged": self.converged, "certified": self.certified,
                 "tolerance": self.tolerance, "iterations": self.iterations,
+                "held": list(self.held), "start": self.start, "starts": self.starts,
                 "wall_time_s": self.wall_time, "message": self.message(),
                 "excess": self.excess,
                 "binding": [{"kind": r.kind, "joint": r.joint or None, "time": r.time,
@@ -152,46 +197,62 @@ def _inf(values: np.ndarray) -> np.ndarray:
 
 
 def phase1_problem(transcription: Transcription, x0: np.ndarray,
-                   watch: Callable[[float], None] | None = None
-                   ) -> tuple[NLPProblem, np.ndarray, np.ndarray]:
-    """The phase-1 NLP over ``w = [x, t]``, its start and the original row of each of its
-    inequality rows.
+                   watch: Callable[[float], None] | None = None,
+                   held: tuple[str, ...] = (), tolerance: float = 0.0
+                   ) -> tuple[NLPProblem, np.ndarray, np.ndarray, float]:
+    """The phase-1 NLP over ``w = [x, t / scale]``, its start, the original row of each
+    of its ``t`` rows and ``scale`` (the rows' largest violation at ``x0``, at least 1).
 
-    Each finite side of a row becomes its own one-sided row (``c - t <= u``, ``c + t >= l``);
-    the returned index array maps them back to :meth:`Transcription.inequalities` rows.
-    ``watch`` is called with ``t`` at every objective evaluation.
+    Each finite side of a row of a kind not in ``held`` becomes its own one-sided row
+    (``c - t <= u``, ``c + t >= l``); the returned index array maps them back to
+    :meth:`Transcription.inequalities` rows. The rows of the ``held`` kinds follow, as
+    ``l - tolerance <= c <= u + tolerance``. ``watch`` is called with ``t`` at every
+    objective evaluation.
     """
     tr = transcription
     n = tr.n
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(x0)
-    up = np.flatnonzero(upper < BIG)
-    down = np.flatnonzero(lower > -BIG)
+    keep = np.array([kind in held for kind, _, _ in tr.constraint_names()], dtype=bool)
+    up = np.flatnonzero((upper < BIG) & ~keep)
+    down = np.flatnonzero((lower > -BIG) & ~keep)
     rows = np.concatenate([up, down])
+    fixed = np.flatnonzero(keep)
     sign = np.concatenate([-np.ones(len(up)), np.ones(len(down))])[:, None]
     A_w = np.hstack([A, np.zeros((len(b), 1))])
+    violation = np.maximum(c[rows] - upper[rows], lower[rows] - c[rows])
+    t0 = max(float(violation.max(initial=0.0)), 0.0)
+    # The t rows and t divided by the violation at the start (at least 1): the phase-1 of
+    # a constraint-load bound far below the need starts at t ~ 500, and SLSQP's line
+    # search failed on it unscaled ("positive directional derivative").
+    scale = max(1.0, t0)
+    bound = np.concatenate([upper[up], lower[down]]) / scale
 
     def constraints(w: np.ndarray):
         values, jac, _, _ = tr.inequalities(w[:n])
-        return (A @ w[:n] - b, A_w, values[rows] + sign[:, 0] * w[n],
-                np.hstack([jac[rows], sign]))
+        return (A @ w[:n] - b, A_w,
+                np.concatenate([values[rows] / scale + sign[:, 0] * w[n], values[fixed]]),
+                np.vstack([np.hstack([jac[rows] / scale, sign]),
+                           np.hstack([jac[fixed], np.zeros((len(fixed), 1))])]))
 
     def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
         if watch is not None:
-            watch(float(w[n]))
+            watch(scale * float(w[n]))
         grad = np.zeros(n + 1)
         grad[n] = 1.0
         return float(w[n]), grad
 
     lb, ub = tr.bounds()
     problem = NLPProblem(
-        n=n + 1, objective=objective, constraints=constraints, n_eq=len(b), n_in=len(rows),
-        l_in=np.concatenate([np.full(len(up), -np.inf), lower[down]]),
-        u_in=np.concatenate([upper[up], np.full(len(down), np.inf)]),
+        n=n + 1, objective=objective, constraints=constraints, n_eq=len(b),
+        n_in=len(rows) + len(fixed),
+        l_in=np.concatenate([np.full(len(up), -np.inf), bound[len(up):],
+                             _inf(lower[fixed]) - tolerance]),
+        u_in=np.concatenate([bound[:len(up)], np.full(len(down), np.inf),
+                             _inf(upper[fixed]) + tolerance]),
         lb=np.append(_inf(lb), 0.0), ub=np.append(_inf(ub), np.inf))
     start = np.clip(np.asarray(x0, dtype=float), problem.lb[:n], problem.ub[:n])
-    violation = np.maximum(c[rows] - upper[rows], lower[rows] - c[rows])
-    return problem, np.append(start, max(float(violation.max(initial=0.0)), 0.0)), rows
+    return problem, np.append(start, t0 / scale), rows, scale
 
 
 def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5,
@@ -210,6 +271,10 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
     Returns:
         The :class:`Phase1Result`.
     """
+    key = (np.asarray(x0, dtype=float).tobytes(), tolerance, max_iter, kkt_tol)
+    memo = _MEMO.setdefault(transcription, {})
+    if key in memo:
+        return memo[key]
     started = time.perf_counter()
     shown = [started, 0]
 
@@ -220,27 +285,50 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
             shown[0] = time.perf_counter()
             progress(f"phase-1: {shown[1]} evaluations, largest scaled violation {value:.4g}")
 
-    problem, w0, rows = phase1_problem(transcription, x0, watch)
-    if progress:
-        progress(f"phase-1: minimising the largest constraint violation of the dynamic "
-                 f"problem from {w0[-1]:.3g} (scaled; {problem.n_in} rows)")
+    kinds = {kind for kind, _, _ in transcription.constraint_names()}
+    held = tuple(kind for kind in HELD if kind in kinds)
     options = SQPOptions(max_iter=max_iter, tolerance=kkt_tol, feasibility=0.1 * tolerance)
-    solved = solve_slsqp(problem, w0, options)
-    result = _result(transcription, solved, rows, tolerance, time.perf_counter() - started)
+    result = None
+    # Held geometric rows first; one t for every row if that phase-1 does not converge
+    # (the geometric rows cannot be held: e.g. a path out of reach).
+    for attempt in ((held, ()) if held else ((),)):
+        problem, w0, rows, scale = phase1_problem(transcription, x0, watch, attempt,
+                                                  HELD_SHARE * tolerance)
+        if progress:
+            also = (f", {' and '.join(attempt)} held within half the tolerance" if attempt
+                    else "")
+            progress(f"phase-1: minimising the largest constraint violation of the dynamic "
+                     f"problem from {scale * w0[-1]:.3g} (scaled; {problem.n_in} rows{also})")
+        solved = solve_slsqp(problem, w0, dataclasses.replace(
+            options, feasibility=options.feasibility / scale))
+        iterations = solved.iterations + (result.iterations if result is not None else 0)
+        result = _result(transcription, solved, rows, tolerance,
+                         time.perf_counter() - started, attempt, iterations, scale)
+        if result.converged or result.feasible:
+            break
     if progress:
         progress(f"{result.message()} ({result.wall_time:.2f} s)")
+    result = dataclasses.replace(result, start_x=np.array(x0, dtype=float))
+    memo[key] = result
     return result
 
 
 def _result(transcription: Transcription, solved: SQPResult, rows: np.ndarray,
-            tolerance: float, wall_time: float) -> Phase1Result:
+            tolerance: float, wall_time: float, held: tuple[str, ...],
+            iterations: int, scale: float) -> Phase1Result:
     tr = transcription
     n = tr.n
     x = solved.x[:n]
-    value = float(max(solved.x[n], 0.0))
     c, _, lower, upper = tr.inequalities(x)
     names = tr.constraint_names()
     scaled = np.maximum(c - upper, lower - c)
+    # t*: the largest violation of the t rows at the phase-1 point (t itself, or a row
+    # beyond it where SLSQP stopped a little off its constraints). The held rows are
+    # constrained to the tolerance; how far they are off is kept apart.
+    bounded = np.zeros(len(names), dtype=bool)
+    bounded[rows] = True
+    value = float(max(scale * solved.x[n], np.max(scaled[bounded], initial=0.0), 0.0))
+    held_excess = float(max(np.max(scaled[~bounded], initial=0.0), 0.0))
     excess: dict[str, float] = {}
     for (kind, joint, _), row_excess in zip(names, scaled, strict=True):
         if row_excess > tolerance:
@@ -249,7 +337,7 @@ def _result(transcription: Transcription, solved: SQPResult, rows: np.ndarray,
                               float(_natural_excess(kind, np.array(row_excess))))
     # Each original row can appear twice (both sides); its multiplier is their sum.
     z = np.zeros(len(names))
-    np.add.at(z, rows, np.abs(solved.multipliers.ineq))
+    np.add.at(z, rows, np.abs(solved.multipliers.ineq[:len(rows)]))
     binding: list[BindingRow] = []
     if value > tolerance and z.max(initial=0.0) > 0.0:
         chosen = np.flatnonzero(z > BINDING_SHARE * z.max())
@@ -262,5 +350,6 @@ def _result(transcription: Transcription, solved: SQPResult, rows: np.ndarray,
                                       weight=float(z[i] / total)))
     return Phase1Result(value=value, converged=solved.status == "optimal",
                         tolerance=tolerance, x=x.copy(), binding=tuple(binding),
-                        excess=excess, iterations=solved.iterations, wall_time=wall_time,
-                        solver_message=f"slsqp: {solved.message}")
+                        excess=excess, iterations=iterations, wall_time=wall_time,
+                        solver_message=f"slsqp: {solved.message}", held=held,
+                        held_excess=held_excess)

@@ -112,6 +112,8 @@ class Start:
         build_time: Construction of every seed [s] (setup).
         solve_time: Every seed's short solve(s) [s] (solver iterations, reported with the
             solve).
+        points: Every seed's start by name (free vectors), for the verdict stage
+            (:mod:`fictload.planning.verdict`).
     """
 
     x: np.ndarray
@@ -120,6 +122,7 @@ class Start:
     iterations: int = 0
     build_time: float = 0.0
     solve_time: float = 0.0
+    points: tuple[tuple[str, np.ndarray], ...] = ()
 
     def budget(self, options: SolverOptions) -> SolverOptions:
         """The full solve's options: the task's cap less the winner's short solve, so
@@ -148,7 +151,8 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
     if isinstance(task.initial_guess, dict) and not given:
         started = time.perf_counter()
         x = initial_guess(task, robot, effort, transcription)
-        return Start(x, "given", build_time=time.perf_counter() - started)
+        return Start(x, "given", build_time=time.perf_counter() - started,
+                     points=(("given", x),))
     names = ["start_end"] if isinstance(task.initial_guess, dict) else list(SEEDS)
     lower, upper = transcription.bounds()
     extra = {f"given:{name}": np.clip(transcription.vector(np.asarray(P, dtype=float)),
@@ -253,7 +257,8 @@ def _best(task: Task, transcription: Transcription, solver: str, seeds: list[_Se
         progress(f"multi-start: continuing from seed {outcomes[best].name}")
     return Start(ends[best], outcomes[best].name, tuple(outcomes), outcomes[best].iterations,
                  build_time=sum(o.build_time for o in outcomes),
-                 solve_time=sum(o.solve_time for o in outcomes))
+                 solve_time=sum(o.solve_time for o in outcomes),
+                 points=tuple((f"seed {seed.name}", seed.x) for seed in seeds))
 
 
 def _throttled(progress: Callable[[str], None] | None, interval: float = 1.0

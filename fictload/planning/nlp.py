@@ -17,6 +17,7 @@ from ..solvers.problem import IterationInfo, NLPProblem, SQPOptions, SQPResult
 from ..solvers.slsqp import solve_slsqp
 from ..solvers.sqp import solve_sqp
 from .constraint_kinds import BIG
+from .feasibility import phase1
 from .task import SolverOptions
 from .transcription import Transcription
 
@@ -31,7 +32,8 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     ``J_r'J_r`` is then a convex model of the cost's curvature (each smoothed |.| term's
     majorizing parabola, :func:`~fictload.planning.costs.smooth_abs_majorizer`), and
     ``second_order`` the rest of the exact Hessian. The SQP's metabolic solves are
-    continued in the smoothing (:mod:`fictload.planning.continuation`).
+    continued in the smoothing (:mod:`fictload.planning.continuation`). Its feasibility
+    restoration is the phase-1 solve (:func:`~fictload.planning.feasibility.phase1`).
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
@@ -52,6 +54,12 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     def inf(v):
         return np.where(v >= BIG, np.inf, np.where(v <= -BIG, -np.inf, v))
 
+    def restoration(x):
+        # The SQP's feasibility restoration: the phase-1 solve behind the verdicts, at the
+        # verdicts' tolerance (the verdict stage then reuses it: the same solve).
+        found = phase1(tr, x, tolerance=10 * tr.task.solver.feasibility)
+        return found.x if found.feasible else None
+
     return NLPProblem(
         n=tr.n,
         objective=None if tr.least_squares else tr.objective,
@@ -59,7 +67,7 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
         lb=inf(lb), ub=inf(ub),
         curvature=lambda x, y, z: tr.constraint_curvature(x, z),
-        second_order=lambda x, y, z: tr.second_order(x, z))
+        second_order=lambda x, y, z: tr.second_order(x, z), restoration=restoration)
 
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,

@@ -6,14 +6,16 @@ initial guess, transcribes the problem (:mod:`fictload.planning.transcription`),
 with our SQP on ProxSuite QPs or with scipy's SLSQP, and evaluates the result:
 trajectories, torques, constraint loads, and the worst violation of every constraint kind.
 
-``infeasible`` needs a certificate for the transcribed dynamic problem: a converged
-phase-1 solve (:mod:`fictload.planning.feasibility`) whose least largest violation stays
-above tolerance, reported with the binding joint, constraint kind and time. The static
-screen never decides alone; see :func:`plan` for the four statuses.
+``infeasible`` needs a certificate for the transcribed dynamic problem: phase-1 solves
+(:mod:`fictload.planning.feasibility`) from every start the planner has whose least
+largest violation stays above tolerance, reported with the binding joint, constraint kind
+and time (:mod:`fictload.planning.verdict`, the verdicts' one home). The static screen
+never decides alone; see :func:`plan` for the four statuses.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable, Mapping
@@ -28,7 +30,7 @@ from ..robot.model import RobotModel
 from ..solvers.problem import SQPResult
 from ..solvers.threads import single_threaded
 from .bspline import BSplineBasis
-from .feasibility import Phase1Result, phase1
+from .feasibility import Phase1Result
 from .guess import (
     SeedOutcome,
     Start,
@@ -39,6 +41,7 @@ from .guess import (
 )
 from .task import SolverOptions, Task, load_task, task_models
 from .transcription import Transcription
+from .verdict import Attempt, Evidence, Verdict, judge, search
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,6 +128,8 @@ class PlanResult:
             :mod:`fictload.planning.guess`).
         seeds: Every seed's short-solve outcome (empty for a given guess).
         seed_solve_time: The seeds' short solves [s], part of ``wall_time``.
+        attempts: Every phase-1 solve of the verdict stage, by start
+            (:mod:`fictload.planning.verdict`).
     """
 
     status: str
@@ -145,6 +150,7 @@ class PlanResult:
     seed: str = ""
     seeds: tuple[SeedOutcome, ...] = ()
     seed_solve_time: float = 0.0
+    attempts: tuple[Attempt, ...] = ()
 
     @property
     def basis(self) -> BSplineBasis:
@@ -293,20 +299,34 @@ def quick_screen(task: Task, robot: RobotModel, effort: np.ndarray, postures: np
 EXIT_CODES = {"optimal": 0, "infeasible": 1, "iteration_limit": 3, "error": 4}
 
 
+@dataclass(frozen=True, eq=False)
+class _Setup:
+    """What every stage of :func:`plan` reads: the task, its model and transcription."""
+
+    task: Task
+    robot: RobotModel
+    effort: np.ndarray
+    transcription: Transcription
+    solver: str
+    tolerance: float  # largest scaled violation that counts as met
+    started: float  # perf_counter at the start of the plan
+
+
 @single_threaded
 def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None = None,
          check_first: bool = True, solver: str | None = None,
          seeds: Mapping[str, np.ndarray] | None = None, screen: str = "quick") -> PlanResult:
-    """Plan the optimal motion of a task.
+    """Plan the optimal motion of a task: setup -> screen -> starts -> solve -> verdict.
 
-    Verdicts (``PlanResult.status``):
+    Verdicts (``PlanResult.status``; :mod:`fictload.planning.verdict`):
 
     * ``optimal``: the solver met its KKT conditions and every constraint holds within
       the task's feasibility tolerance;
-    * ``infeasible``: a converged phase-1 solve of the same transcription
-      (:mod:`fictload.planning.feasibility`) could not bring the largest violation below
-      the tolerance — a local certificate, named in the message with its binding
-      constraints;
+    * ``infeasible``: a phase-1 solve of the same transcription
+      (:mod:`fictload.planning.feasibility`) from every start the planner has (the
+      seeds, the screen's postures, the solver's end point) converged above the
+      tolerance — a local certificate, named in the message with the smallest violation
+      reached, its binding constraints and the number of starts;
     * ``iteration_limit``: the solver hit ``solver.max_iter`` (the message says whether a
       feasible motion is known);
     * ``error``: the solver broke down and no phase-1 could classify the task.
@@ -315,12 +335,12 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
         task: The validated task, or the path of a task file.
         progress: Called with one line per stage / iteration (``None``: silent).
         check_first: Run the static screen (zero acceleration) first; a task it flags is
-            tried dynamically (phase-1) before any verdict.
+            tried dynamically (phase-1 from the screen's postures) before the multi-start.
         screen: ``quick``: the screen passes at once when the load-aware guess's postures
             hold still within the limits (:func:`quick_screen`; the diagnosis then has
             lower bounds on the best margins), else it searches; ``full``: always search
             (:func:`analyse`, as ``fictload check``). The verdict is the same.
-        solver: Override ``task.solver.name`` (``sqp`` or ``slsqp``).
+        solver: Override ``task.solver.name`` (``sqp``, ``slsqp`` or ``ipopt``).
         seeds: Extra initial guesses for the multi-start, full control points (nc, nv)
             by name (e.g. the plan of a tighter task).
 
@@ -329,89 +349,123 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     """
     if screen not in ("quick", "full"):
         raise ValueError(f"screen must be 'quick' or 'full', got {screen!r}")
+    setup = _setup(task, solver)
+    diagnosis, prebuilt = _screen(setup, check_first, screen, progress)
+    evidence = Evidence()
+    start = _starts(setup, diagnosis, seeds, prebuilt, evidence, progress)
+    # The seeds' short solves and the screen's phase-1 are solver iterations (the short
+    # solves count toward the cap): solve time, not setup.
+    setup_time = (time.perf_counter() - setup.started - start.solve_time
+                  - sum(a.result.wall_time for a in evidence.attempts))
+    solution, history, violations = _solve(setup.transcription, start.x, setup.solver,
+                                           start.budget(setup.task.solver), progress)
+    iterations = start.iterations + solution.iterations
+    verdict = _verdict(setup, solution, violations, start, evidence, True, progress)
+    if verdict.restart is not None:
+        if progress:
+            progress(f"{solution.message}; restarting from the phase-1 motion")
+        # A fresh start from a feasible motion gets the task's whole cap again (the first
+        # solve was spent getting nowhere; the total iterations are reported).
+        solution, history, violations = _solve(setup.transcription, verdict.restart,
+                                               setup.solver, setup.task.solver, progress)
+        iterations += solution.iterations
+        verdict = _verdict(setup, solution, violations, start, evidence, False, progress)
+    return _result(setup, diagnosis, start, solution, history, iterations, verdict,
+                   setup_time)
+
+
+def _setup(task: Task | str | os.PathLike, solver: str | None) -> _Setup:
+    """The task (loaded if a path), its model, torque limits and transcription."""
+    started = time.perf_counter()
     if not isinstance(task, Task):
         task = load_task(task)
-    started = time.perf_counter()
     robot, _ = task_models(task)
     check_task(task, robot)
     effort = effort_limits(task, robot)
-    name = solver or task.solver.name
-    transcription = Transcription(task, robot, effort)
-    tolerance = 10 * task.solver.feasibility
-    diagnosis = None
+    return _Setup(task=task, robot=robot, effort=effort,
+                  transcription=Transcription(task, robot, effort),
+                  solver=solver or task.solver.name,
+                  tolerance=10 * task.solver.feasibility, started=started)
+
+
+def _screen(setup: _Setup, check_first: bool, screen: str,
+            progress: Callable[[str], None] | None
+            ) -> tuple[Diagnosis | None, dict[str, tuple[np.ndarray, float]]]:
+    """The static screen (None when skipped) and the seeds it built on the way (the
+    quick screen's load-aware postures are the ``relative`` seed)."""
+    task, robot, effort = setup.task, setup.robot, setup.effort
     prebuilt: dict[str, tuple[np.ndarray, float]] = {}
-    if check_first and task.path is not None and np.isfinite(effort).any():
-        if screen == "quick" and task.initial_guess == "auto":
-            say = (lambda line: progress(f"seed relative: {line}")) if progress else None
-            building = time.perf_counter()
-            postures = load_aware_postures(task, robot, effort, transcription, say)
-            prebuilt["relative"] = (fitted_guess(transcription, robot, postures),
-                                    time.perf_counter() - building)
-            diagnosis = quick_screen(task, robot, effort, postures)
-        if diagnosis is None:
-            diagnosis = analyse(task, robot, effort, progress)
-        if progress:
-            progress(diagnosis.message())
-    certificate = None
+    if not (check_first and task.path is not None and np.isfinite(effort).any()):
+        return None, prebuilt
+    diagnosis = None
+    if screen == "quick" and task.initial_guess == "auto":
+        say = (lambda line: progress(f"seed relative: {line}")) if progress else None
+        building = time.perf_counter()
+        postures = load_aware_postures(task, robot, effort, setup.transcription, say)
+        prebuilt["relative"] = (fitted_guess(setup.transcription, robot, postures),
+                                time.perf_counter() - building)
+        diagnosis = quick_screen(task, robot, effort, postures)
+    if diagnosis is None:
+        diagnosis = analyse(task, robot, effort, progress)
+    if progress:
+        progress(diagnosis.message())
+    return diagnosis, prebuilt
+
+
+def _starts(setup: _Setup, diagnosis: Diagnosis | None,
+            seeds: Mapping[str, np.ndarray] | None,
+            prebuilt: Mapping[str, tuple[np.ndarray, float]], evidence: Evidence,
+            progress: Callable[[str], None] | None) -> Start:
+    """The multi-start (:func:`~fictload.planning.guess.starting_point`). For a task the
+    static screen flags, a phase-1 from the screen's best postures comes first: a
+    feasible motion it finds joins the seeds (10 kN as stated: 80 phase-1 iterations
+    from there, 106-120 from the guess), and the postures join the verdict's starts."""
+    tr = setup.transcription
+    screened: tuple[tuple[str, np.ndarray], ...] = ()
     if diagnosis is not None and not diagnosis.feasible:
         if progress:
             progress("the static screen flags the task; trying the dynamic problem")
-        # From the screen's best postures, before any multi-start: a certified task needs
-        # no initial guess (10 kN as stated: 80 phase-1 iterations from there, 106-120
-        # from the guess), and a feasible motion found joins the seeds.
-        certificate = phase1(transcription, _screen_start(diagnosis, transcription),
-                             tolerance, progress=progress)
-        if certificate.certified:
-            setup = time.perf_counter() - started - certificate.wall_time
-            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, started=started,
-                               start=Start(certificate.x, "screen"))
-        if certificate.feasible:
-            seeds = {**(seeds or {}), "phase1": transcription.control_points(certificate.x)}
-    start = starting_point(task, robot, effort, transcription, name, seeds, progress,
-                           prebuilt)
-    x0 = start.x
-    # The seeds' short solves are solver iterations (they count toward the cap): solve
-    # time, not setup.
-    setup = (time.perf_counter() - started - start.solve_time
-             - (certificate.wall_time if certificate else 0.0))
-    solution, history, violations = _solve(transcription, x0, name,
-                                           start.budget(task.solver), progress)
-    iterations = start.iterations + solution.iterations
+        screened = (("screen", _screen_start(diagnosis, tr)),)
+        found = search(tr, screened, setup.tolerance, evidence, progress)
+        if found is not None:
+            seeds = {**(seeds or {}), "phase1": tr.control_points(found.result.x)}
+    start = starting_point(setup.task, setup.robot, setup.effort, tr, setup.solver, seeds,
+                           progress, prebuilt)
+    return dataclasses.replace(start, points=(*screened, *start.points))
+
+
+def _verdict(setup: _Setup, solution: SQPResult, violations: dict[str, dict[str, object]],
+             start: Start, evidence: Evidence, restart: bool,
+             progress: Callable[[str], None] | None) -> Verdict:
+    """:func:`~fictload.planning.verdict.judge` on the solve, with every start."""
     worst = max(v["max"] for v in violations.values())
-    if not (solution.status == "optimal" and worst <= tolerance) and worst > tolerance:
-        certificate = phase1(transcription, solution.x, tolerance, progress=progress)
-        if certificate.certified:
-            return _infeasible(task, robot, name, transcription, certificate, diagnosis,
-                               setup=setup, started=started, start=start, solution=solution,
-                               history=history)
-        if certificate.feasible and solution.status != "iteration_limit":
-            if progress:
-                progress(f"{solution.message}; restarting from the phase-1 motion")
-            # A fresh start from a feasible motion gets the task's whole cap again (the
-            # first solve was spent getting nowhere; the total iterations are reported).
-            solution, history, violations = _solve(transcription, certificate.x, name,
-                                                   task.solver, progress)
-            iterations += solution.iterations
-            worst = max(v["max"] for v in violations.values())
-    status, message = solution.status, solution.message
-    if status != "optimal" or worst > tolerance:
-        status = "iteration_limit" if status == "iteration_limit" else "error"
-        if worst <= tolerance:
-            message = f"{message}; the last iterate meets every constraint (not optimal)"
-        else:
-            message = f"{message}; stopped with violation {worst:.3g}, unclassified"
-            if certificate is not None:
-                message += f": {certificate.message()}"
-    cost = transcription.objective(solution.x)[0]
-    return PlanResult(status=status, message=message, task=task, robot=robot, cost=cost,
-                      iterations=iterations,
-                      wall_time=time.perf_counter() - started - setup,
-                      setup_time=setup, solver=name,
-                      control_points=transcription.control_points(solution.x),
-                      violations=violations, diagnosis=diagnosis, history=history,
-                      solution=solution, phase1=certificate, seed=start.seed,
-                      seeds=start.seeds, seed_solve_time=start.solve_time)
+    return judge(setup.transcription, solution, worst, start.points, setup.tolerance,
+                 evidence, restart=restart, progress=progress)
+
+
+def _result(setup: _Setup, diagnosis: Diagnosis | None, start: Start, solution: SQPResult,
+            history: list[dict[str, float]], iterations: int, verdict: Verdict,
+            setup_time: float) -> PlanResult:
+    """The :class:`PlanResult` of the verdict: for ``infeasible`` the motion is the least
+    violating phase-1 point, else the solver's."""
+    tr = setup.transcription
+    message = verdict.message
+    if verdict.status == "infeasible":
+        cost = float("nan")
+        violations = measure_violations(tr, verdict.x)
+        if diagnosis is not None:
+            message += f"; {diagnosis.message()}"
+    else:
+        cost = tr.objective(verdict.x)[0]
+        violations = measure_violations(tr, verdict.x)
+    return PlanResult(status=verdict.status, message=message, task=setup.task,
+                      robot=setup.robot, cost=cost, iterations=iterations,
+                      wall_time=time.perf_counter() - setup.started - setup_time,
+                      setup_time=setup_time, solver=setup.solver,
+                      control_points=tr.control_points(verdict.x), violations=violations,
+                      diagnosis=diagnosis, history=history, solution=solution,
+                      phase1=verdict.certificate, seed=start.seed, seeds=start.seeds,
+                      seed_solve_time=start.solve_time, attempts=verdict.attempts)
 
 
 def _solve(transcription: Transcription, x0: np.ndarray, name: str, options: SolverOptions,
@@ -432,28 +486,6 @@ def _screen_start(diagnosis: Diagnosis, transcription: Transcription) -> np.ndar
     full = np.zeros((len(diagnosis.postures), robot.nv))
     full[:, robot.real_indices] = diagnosis.postures
     return transcription.vector(fit_control_points(transcription, full))
-
-
-def _infeasible(task: Task, robot: RobotModel, name: str, transcription: Transcription,
-                certificate: Phase1Result, diagnosis: Diagnosis | None, setup: float,
-                started: float, start: Start, solution: SQPResult | None = None,
-                history: list[dict[str, float]] | None = None) -> PlanResult:
-    """The ``infeasible`` verdict on a phase-1 certificate; its motion is the phase-1 point
-    (the least violating one found)."""
-    message = f"infeasible: {certificate.message()}"
-    if diagnosis is not None:
-        message += f"; {diagnosis.message()}"
-    transcription.cost_scale = 1.0
-    return PlanResult(status="infeasible", message=message, task=task, robot=robot,
-                      cost=float("nan"),
-                      iterations=solution.iterations if solution is not None else 0,
-                      wall_time=time.perf_counter() - started - setup,
-                      setup_time=setup, solver=name,
-                      control_points=transcription.control_points(certificate.x),
-                      violations=measure_violations(transcription, certificate.x),
-                      diagnosis=diagnosis, history=history or [], solution=solution,
-                      phase1=certificate, seed=start.seed, seeds=start.seeds,
-                      seed_solve_time=start.solve_time)
 
 
 def measure_violations(transcription: Transcription, x: np.ndarray

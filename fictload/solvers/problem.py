@@ -76,6 +76,10 @@ class NLPProblem:
             Hessian beyond ``J_r' J_r`` (``sum r_i grad^2 r_i`` and the constraints' part).
             With it the Gauss-Newton SQP takes Newton steps on the active constraints'
             null space after uncut steps (:meth:`_SQPSolver._newton_hessian`).
+        restoration: Optional ``x (n,) -> x (n,) or None``: a point near ``x`` that meets
+            the constraints (a feasibility restoration, e.g. a phase-1 solve), or None if
+            none was found. The SQP calls it when elastic mode stalls
+            (``SQPOptions.elastic_stall``).
     """
 
     n: int
@@ -90,6 +94,7 @@ class NLPProblem:
     ub: np.ndarray | None = None
     curvature: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
     second_order: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None
+    restoration: Callable[[np.ndarray], np.ndarray | None] | None = None
 
     def __post_init__(self) -> None:
         if self.n < 1 or self.n_eq < 0 or self.n_in < 0:
@@ -126,9 +131,12 @@ class IterationInfo:
         alpha: Accepted line-search step length (0 if no step was taken).
         penalty: Merit penalty parameter ``mu`` used for the step.
         elastic: Whether the step came from elastic mode (relaxed QP).
-        qp_iterations: ProxSuite iterations spent in this major iteration.
+        qp_iterations: ProxSuite iterations spent in this major iteration (every QP: the
+            step's, the feasibility and elastic QPs, the line search's corrections).
         hessian: The QP Hessian of the step: "G" Gauss-Newton (+ known constraint
             curvature), "N" exact on the active constraints' null space, "B" BFGS.
+        qp_largest: ProxSuite iterations of the largest single QP of this major iteration.
+        qp_count: Number of QPs solved in this major iteration.
     """
 
     iteration: int
@@ -142,6 +150,8 @@ class IterationInfo:
     elastic: bool
     qp_iterations: int
     hessian: str = "G"
+    qp_largest: int = 0
+    qp_count: int = 0
 
     def format(self) -> str:
         """One fixed-width progress line (see :meth:`header`)."""
@@ -180,7 +190,19 @@ class SQPOptions:
         initial_penalty: Initial merit penalty ``mu``.
         max_penalty: Upper limit of ``mu``.
         multiplier_limit: Enter elastic mode when QP multipliers exceed
-            ``multiplier_limit * max(1, ||grad f||_inf)``.
+            ``multiplier_limit * max(1, ||grad f||_inf, ||B p||_inf)`` (stationarity of
+            the QP ties them to ``g + B p``).
+        steering: Share of the feasibility step's decrease of the linearised violation
+            that an elastic step must achieve before the penalty stops rising.
+        elastic_stall: With ``problem.restoration``: after this many elastic steps in a
+            row that did not halve the violation, restore feasibility and go on from there
+            (at most ``max_restorations`` times per solve).
+        max_restorations: See ``elastic_stall``.
+        max_damping: Cap on the Levenberg-Marquardt damping of the Gauss-Newton Hessian
+            (relative to its largest diagonal entry); it grows tenfold per cut step.
+        consistency_iterations: Proximal-point refinements of the feasibility step that
+            test whether a linearisation met in elastic mode is consistent (leave elastic
+            mode) or not.
         armijo: Sufficient-decrease constant of the line search.
         max_line_search: Maximum number of trial points per line search.
         second_order_correction: Try second-order corrections when the full step fails.
@@ -219,6 +241,11 @@ class SQPOptions:
     initial_penalty: float = 1.0
     max_penalty: float = 1e10
     multiplier_limit: float = 1e4
+    max_damping: float = 1.0
+    elastic_stall: int = 5
+    max_restorations: int = 2
+    steering: float = 0.1
+    consistency_iterations: int = 3
     armijo: float = 1e-4
     max_line_search: int = 40
     second_order_correction: bool = True

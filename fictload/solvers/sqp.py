@@ -37,7 +37,6 @@ Iterates always satisfy the bounds ``lb <= x <= ub`` (``x0`` is clipped).
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -71,7 +70,6 @@ class _Step:
     linear_violation: float  # largest violation of the linearised constraints at p
     elastic: bool
     penalty: float
-    qp_iterations: int
     infeasible: bool = False
 
 
@@ -123,6 +121,13 @@ class _SQPState:
     full_step: bool = False  # the last line search accepted (nearly) the full step
     floor: float = 0.1  # the Newton floor in use (see SQPOptions.newton_floor_decay)
     last_kkt: float = np.inf  # KKT residual of the previous iterate
+    # Multipliers of the last regular (non-elastic) step: the curvature term's weights.
+    curvature_mult: Multipliers | None = None
+    # The current run of elastic steps: its length and the violation where it began.
+    elastic_run: int = 0
+    elastic_from: float = np.inf
+    restorations: int = 0
+    unrestored: bool = False  # a restoration found no feasible point
     recent: list[tuple[float, float]] = field(default_factory=list)  # (f, v) of past iterates
     n_evaluations: int = 1
     history: list[IterationInfo] = field(default_factory=list)
@@ -134,12 +139,22 @@ class _SQPSolver:
     def __init__(self, problem: NLPProblem, options: SQPOptions):
         self.problem = problem
         self.options = options
-        self._qps: dict[tuple[int, int, int, bool], DenseQP] = {}
+        self._qps: dict[tuple[str, bool], DenseQP] = {}
+        # ProxSuite iterations of the current major iteration: total, largest QP, QPs.
+        self._tally = [0, 0, 0]
 
     # ---- QP plumbing -----------------------------------------------------------------
 
-    def _qp(self, n: int, n_eq: int, n_in: int, detect_infeasibility: bool) -> DenseQP:
-        key = (n, n_eq, n_in, detect_infeasibility)
+    def _qp(self, role: str, n: int, n_eq: int, n_in: int,
+            detect_infeasibility: bool) -> DenseQP:
+        """The QP object (and warm-start memory) of one kind of subproblem.
+
+        ``role`` keeps the step, feasibility and elastic QPs apart: they are different
+        problems, and a QP warm-started from another one's solution was measured to take
+        26,061 ProxSuite iterations where a cold start took 120 (4-link arm,
+        ``benchmarks/solver-tuning.md``).
+        """
+        key = (role, detect_infeasibility)
         if key not in self._qps:
             opts = self.options
             self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol, max_iter=opts.qp_max_iter,
@@ -148,6 +163,12 @@ class _SQPSolver:
                                      screening=opts.qp_screening,
                                      max_radius=opts.qp_working_radius)
         return self._qps[key]
+
+    def _counted(self, sol: QPSolution) -> QPSolution:
+        self._tally[0] += sol.iterations
+        self._tally[1] = max(self._tally[1], sol.iterations)
+        self._tally[2] += 1
+        return sol
 
     def _linear_violation(self, ev: Evaluation, p: np.ndarray) -> float:
         pb = self.problem
@@ -158,12 +179,13 @@ class _SQPSolver:
                     detect_infeasibility: bool = True) -> QPSolution:
         """QP with the constraints linearised at ``ev`` but constant terms ``c_eq, c_in``."""
         pb = self.problem
-        return self._qp(pb.n, pb.n_eq, pb.n_in, detect_infeasibility).solve(
+        return self._counted(self._qp("step", pb.n, pb.n_eq, pb.n_in,
+                                      detect_infeasibility).solve(
             B, ev.grad, ev.J_eq, -c_eq, ev.J_in, pb.l_in - c_in, pb.u_in - c_in,
-            pb.lb - ev.x, pb.ub - ev.x)
+            pb.lb - ev.x, pb.ub - ev.x))
 
     def _elastic_qp(self, ev: Evaluation, H: np.ndarray, g: np.ndarray,
-                    weight: float) -> QPSolution:
+                    weight: float, role: str = "elastic") -> QPSolution:
         """``min 0.5 p'Hp + g'p + weight * m(p)`` over ``lb - x <= p <= ub - x``.
 
         ``m(p)``, the largest violation of the linearised constraints, is modelled by one
@@ -185,51 +207,98 @@ class _SQPSolver:
         H_w[n, n] = 1e-6 * max(1.0, float(np.max(np.diag(H_w))))
         g_w = np.append(g / scale, weight / scale)
         J = np.vstack([ev.J_eq, ev.J_in])
-        slack = np.ones((me + mi, 1))
-        C_w = np.block([[J, -slack], [J, slack]])
+        # Each row divided by the norm of its gradient (at least 1), slack column with it:
+        # the same QP, but the path rows (gradients ~5e3 in units of the tube's
+        # half-width) no longer dwarf the torque rows (~1) and the +-1 slack column. On a
+        # feasibility QP of the 3R task at 9,903 N: 28,090 ProxSuite iterations to the cap
+        # unscaled, 86 scaled.
+        norms = np.maximum(np.linalg.norm(J, axis=1), 1.0)
+        slack = 1.0 / norms[:, None]
+        C_w = np.block([[J * slack, -slack], [J * slack, slack]])
         big = np.full(me + mi, _BIG)
-        # Rows [J, -1]: c + Jp - t <= upper; rows [J, +1]: c + Jp + t >= lower.
+        # Rows [J, -1] / r: c + Jp - t <= upper; rows [J, +1] / r: c + Jp + t >= lower.
         upper = np.concatenate([-ev.c_eq, pb.u_in - ev.c_in])
         lower = np.concatenate([-ev.c_eq, pb.l_in - ev.c_in])
+        upper = np.where(upper >= _BIG, _BIG, upper / norms)
+        lower = np.where(lower <= -_BIG, -_BIG, lower / norms)
         lb_w = np.append(pb.lb - ev.x, 0.0)
         ub_w = np.append(pb.ub - ev.x, _BIG)
         # Feasible by construction: never let ProxSuite claim otherwise.
-        sol = self._qp(n + 1, 0, 2 * (me + mi), detect_infeasibility=False).solve(
+        sol = self._counted(self._qp(role, n + 1, 0, 2 * (me + mi),
+                                     detect_infeasibility=False).solve(
             H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
-            np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w)
-        rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:])
+            np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w))
+        rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:]) / norms
         return QPSolution(solved=sol.solved, status=sol.status, iterations=sol.iterations,
                           x=sol.x[:n], y=rows[:me], z_in=rows[me:],
                           z_box=scale * sol.z_box[:n], rows=sol.rows)
 
     # ---- search direction ------------------------------------------------------------
 
-    def _acceptable(self, ev: Evaluation, sol: QPSolution) -> bool:
-        """Whether a regular QP step can be used: solved, with multipliers of sane size."""
-        cap = self.options.multiplier_limit * max(1.0, float(np.max(np.abs(ev.grad))))
+    def _acceptable(self, ev: Evaluation, sol: QPSolution, B: np.ndarray) -> bool:
+        """Whether a regular QP step can be used: solved, with multipliers of sane size.
+
+        Stationarity of the QP, ``g + B p + J' lambda = 0``, ties the multipliers to
+        ``g + B p``: they explode against that only where active rows are nearly dependent
+        (a nearly inconsistent linearisation). Judged against ``||g||`` alone, multipliers
+        that a large ``B`` produces legitimately sent consistent QPs to elastic mode (the
+        4-link arm of ``benchmarks/solver-tuning.md``: 3.4e4 with the actual ``B``, 2.7
+        with Gauss-Newton).
+        """
+        if not sol.solved:
+            return False
+        scale = max(1.0, float(np.max(np.abs(ev.grad))), float(np.max(np.abs(B @ sol.x))))
         largest = max(np.max(np.abs(sol.y), initial=0.0), np.max(np.abs(sol.z_in), initial=0.0))
-        return sol.solved and largest <= cap
+        return largest <= self.options.multiplier_limit * scale
 
     def _qp_step(self, ev: Evaluation, sol: QPSolution, elastic: bool, penalty: float,
-                 qp_iterations: int, infeasible: bool = False) -> _Step:
+                 infeasible: bool = False) -> _Step:
         return _Step(p=sol.x, multipliers=Multipliers(sol.y, sol.z_in, sol.z_box),
                      linear_violation=self._linear_violation(ev, sol.x), elastic=elastic,
-                     penalty=penalty, qp_iterations=qp_iterations, infeasible=infeasible)
+                     penalty=penalty, infeasible=infeasible)
+
+    def _consistent(self, ev: Evaluation, p_F: np.ndarray, residual: float,
+                    weight: float) -> bool:
+        """Whether the linearisation at ``ev`` is consistent (its LP minimum of ``m`` is 0).
+
+        The proximal step ``p_F`` leaves ``m(p_F) > 0`` even then (its ``0.5 v |p|^2`` term;
+        0.005 where the LP minimum was 0 on the 4-link arm). A few proximal-point
+        iterations ``p <- argmin m(p) + 0.5 v |p - p_prev|^2`` converge to a minimiser of
+        the polyhedral ``m`` (finitely), so they tell consistency apart; they run only when
+        ``p_F`` already removes half the violation.
+        """
+        opts = self.options
+        if residual <= 0.1 * opts.feasibility:
+            return True
+        if residual > 0.5 * ev.violation:
+            return False
+        n = self.problem.n
+        for _ in range(opts.consistency_iterations):
+            refined = self._elastic_qp(ev, weight * np.eye(n), -weight * p_F, 1.0,
+                                       "feasibility")
+            if not refined.solved:
+                return False
+            p_F = refined.x
+            last, residual = residual, self._linear_violation(ev, p_F)
+            if residual <= 0.1 * opts.feasibility:
+                return True
+            if residual > 0.5 * last:
+                return False  # not converging to 0: an LP minimum above it
+        return False
 
     def _step(self, state: _SQPState) -> _Step | None:
         """Search direction at the current iterate, or None if no QP could be solved."""
         ev, opts = state.ev, self.options
-        qp_iterations = 0
         if ev.max_violation <= opts.feasibility:
             state.elastic = False
         multipliers_exploded = False
         if not state.elastic:
             sol = self._regular_qp(ev, state.B, ev.c_eq, ev.c_in)
-            qp_iterations += sol.iterations
-            if self._acceptable(ev, sol):
-                return self._qp_step(ev, sol, False, state.penalty, qp_iterations)
-            # Stay elastic until feasible: near an infeasible point the regular QP is
-            # (nearly) inconsistent every time and only burns ProxSuite iterations.
+            if self._acceptable(ev, sol, state.B):
+                return self._qp_step(ev, sol, False, state.penalty)
+            # Stay elastic until feasible or consistent: near an infeasible point the
+            # regular QP is (nearly) inconsistent every time and only burns ProxSuite
+            # iterations.
             state.elastic = True
             multipliers_exploded = sol.solved
 
@@ -240,53 +309,53 @@ class _SQPSolver:
         n = self.problem.n
         # The proximal weight is floored: with v -> 0 the subproblem turns into a degenerate
         # LP on which ProxSuite was seen to hit its iteration cap.
-        feasibility = self._elastic_qp(ev, max(ev.violation, 1e-3) * np.eye(n), np.zeros(n),
-                                       1.0)
-        qp_iterations += feasibility.iterations
+        weight = max(ev.violation, 1e-3)
+        feasibility = self._elastic_qp(ev, weight * np.eye(n), np.zeros(n), 1.0,
+                                       "feasibility")
         if feasibility.solved:
             feasibility_length = float(np.max(np.abs(feasibility.x)))
-            achievable = max(0.0, ev.violation - self._linear_violation(ev, feasibility.x))
+            residual = self._linear_violation(ev, feasibility.x)
+            achievable = max(0.0, ev.violation - residual)
         else:
             # No certificate either way: steer on the elastic QP alone.
-            feasibility_length, achievable = np.inf, 0.0
+            feasibility_length, achievable, residual = np.inf, 0.0, np.inf
         if (feasibility.solved and ev.max_violation > opts.feasibility
                 and feasibility_length <= opts.infeasibility_tol):
             # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0.
-            return self._qp_step(ev, feasibility, True, state.penalty, qp_iterations,
-                                 infeasible=True)
+            return self._qp_step(ev, feasibility, True, state.penalty, infeasible=True)
 
-        if not multipliers_exploded and ev.violation - achievable <= 0.1 * opts.feasibility:
+        if (not multipliers_exploded and feasibility.solved
+                and self._consistent(ev, feasibility.x, residual, weight)):
             # The linearisation is consistent after all (ProxSuite's infeasibility verdict
             # can be wrong, or we got here by staying elastic): re-solve the regular QP
             # without infeasibility detection.
             sol = self._regular_qp(ev, state.B, ev.c_eq, ev.c_in, detect_infeasibility=False)
-            qp_iterations += sol.iterations
-            if self._acceptable(ev, sol):
+            if self._acceptable(ev, sol, state.B):
                 state.elastic = False
-                return self._qp_step(ev, sol, False, state.penalty, qp_iterations)
+                return self._qp_step(ev, sol, False, state.penalty)
 
-        # Steering: raise the penalty until the step removes a fair share of the violation
-        # that a step of its length could remove (m is convex, so the step t * p_F,
-        # 0 <= t <= 1, removes at least t * achievable).
+        # Steering (Byrd, Nocedal & Waltz): raise the penalty until the step removes a
+        # fair share (opts.steering) of the violation that the feasibility step removes.
+        # (Relative to what a step of its own length could remove, as before, a step kept
+        # short by B passed with a tiny decrease: the 3R task at 9,903 N stayed elastic at
+        # mu = 1 for 190 iterations, the violation creeping 3e-3 -> 1e-3.)
         penalty = state.penalty
         step = None
         for _ in range(8):
             sol = self._elastic_qp(ev, state.B, ev.grad, penalty)
-            qp_iterations += sol.iterations
             if not sol.solved:
                 break
-            step = self._qp_step(ev, sol, True, penalty, qp_iterations)
-            ratio = min(1.0, float(np.max(np.abs(sol.x))) / max(feasibility_length, 1e-300))
-            if (penalty >= opts.max_penalty
-                    or ev.violation - step.linear_violation >= 0.1 * ratio * achievable):
+            step = self._qp_step(ev, sol, True, penalty)
+            if (penalty >= opts.max_penalty or ev.violation - step.linear_violation
+                    >= opts.steering * achievable):
                 break
             penalty = min(10.0 * penalty, opts.max_penalty)
         if step is None:
             if not feasibility.solved:
                 return None
             # Fall back on the feasibility step, a descent direction of the violation.
-            step = self._qp_step(ev, feasibility, True, penalty, qp_iterations)
-        return dataclasses.replace(step, qp_iterations=qp_iterations)
+            step = self._qp_step(ev, feasibility, True, penalty)
+        return step
 
     def _updated_penalty(self, ev: Evaluation, step: _Step, B: np.ndarray) -> float:
         """Smallest increase of ``mu`` making the step a descent direction of the merit.
@@ -300,8 +369,13 @@ class _SQPSolver:
         penalty = step.penalty
         # The exact-penalty threshold of the l-infinity merit is the l1 norm of the
         # multipliers (its dual norm); beyond it the merit only gets harder to decrease.
-        dual = float(np.abs(step.multipliers.eq).sum() + np.abs(step.multipliers.ineq).sum())
-        penalty = min(max(penalty, 1.1 * dual), self.options.max_penalty)
+        # Not on an elastic step: there the multipliers sum to the elastic weight by
+        # construction, so the rule would raise mu by 10 % on every elastic step (1.1^36 on
+        # the 4-link arm's 36 elastic steps); the steering rule has set mu there.
+        if not step.elastic:
+            dual = float(np.abs(step.multipliers.eq).sum()
+                         + np.abs(step.multipliers.ineq).sum())
+            penalty = min(max(penalty, 1.1 * dual), self.options.max_penalty)
         # The model-based rule only while clearly infeasible: at v ~ 1e-9 it divides by
         # round-off and was seen to push mu to 1e5, which stalls the line search.
         if (ev.max_violation > self.options.feasibility
@@ -389,10 +463,21 @@ class _SQPSolver:
         shift = self.options.gauss_newton_regularization * max(1.0, float(np.max(np.diag(gn))))
         return gn + shift * np.eye(self.problem.n)
 
-    def _updated_hessian(self, state: _SQPState, new: Evaluation, mult: Multipliers) -> None:
+    def _updated_hessian(self, state: _SQPState, new: Evaluation, mult: Multipliers,
+                         curvature_mult: Multipliers | None) -> None:
+        """The next ``B``. ``mult``: the step's multipliers (BFGS); ``curvature_mult``:
+        those of the last regular step, the weights of the constraints' curvature (None:
+        none yet). Elastic multipliers sum to the elastic weight whatever the curvature,
+        and fed into ``B`` they inflated it (largest diagonal 1.7e3 -> 1.2e5 on the 4-link
+        arm), the next multipliers with it."""
         if self.options.hessian == "gauss_newton":
             gauss_newton = self._gauss_newton(new)
             B = gauss_newton
+            if curvature_mult is None:
+                curvature_mult = Multipliers(np.zeros(self.problem.n_eq),
+                                             np.zeros(self.problem.n_in),
+                                             np.zeros(self.problem.n))
+            mult = curvature_mult
             if self.problem.curvature is not None:
                 B = B + self.problem.curvature(new.x, mult.eq, mult.ineq)
             # Levenberg-Marquardt damping: Gauss-Newton is nearly flat along redundant
@@ -531,7 +616,11 @@ class _SQPSolver:
             self._record(state, k, float(np.max(np.abs(new.x - ev.x))), kkt, penalty, alpha,
                          step)
             if self.options.hessian == "gauss_newton":
-                state.damping = (min(max(10.0 * state.damping, 1e-6), 1.0) if alpha < 0.5
+                # The damping cap: damping cannot shorten a step that the linearised
+                # constraints force, and a large one inflates the multipliers (through B)
+                # until consistent QPs look inconsistent (solver-tuning.md, 4-link arm).
+                state.damping = (min(max(10.0 * state.damping, 1e-6), opts.max_damping)
+                                 if alpha < 0.5
                                  else 0.3 * state.damping if state.damping > 1e-9 else 0.0)
                 # Newton steps only after a step the line search did not cut: far from the
                 # solution (cut steps) the exact curvature misguides, Gauss-Newton does not.
@@ -546,9 +635,51 @@ class _SQPSolver:
                                       min(self.options.newton_floor_min,
                                           self.options.newton_floor))
             state.last_kkt = kkt
-            self._updated_hessian(state, new, mult)
+            if not step.elastic:
+                state.curvature_mult = mult
+            self._updated_hessian(state, new, mult, state.curvature_mult)
             state.ev, state.penalty = new, penalty
+            self._restore_if_stalled(state, step, ev)
+            if state.unrestored:
+                return self._result(state, k + 1, mult, kkt, "error",
+                                    "elastic mode stalled and the feasibility restoration "
+                                    "found no feasible point", start)
         raise AssertionError("unreachable: the loop returns at k == max_iter")
+
+    def _restore_if_stalled(self, state: _SQPState, step: _Step, old: Evaluation) -> None:
+        """Feasibility restoration (``problem.restoration``) after a stalled run of
+        elastic steps; the solve goes on from the restored point with a fresh Hessian.
+
+        An inconsistent linearisation near a thin feasible set (the 3R task at 9,903 N,
+        1.2 % from the largest feasible pull) kept the SQP elastic for 190 iterations with
+        the violation creeping 3e-3 -> 1e-3, on elastic QPs of up to 33,000 ProxSuite
+        iterations; a phase-1 solve there finds a feasible motion in a second.
+        """
+        opts, pb = self.options, self.problem
+        if not step.elastic or state.ev.max_violation <= opts.feasibility:
+            state.elastic_run, state.elastic_from = 0, np.inf
+            return
+        if state.elastic_run == 0:
+            state.elastic_from = old.violation
+        state.elastic_run += 1
+        if (pb.restoration is None or state.restorations >= opts.max_restorations
+                or state.elastic_run < opts.elastic_stall
+                or state.ev.violation <= 0.5 * state.elastic_from):
+            return
+        state.restorations += 1
+        state.elastic_run, state.elastic_from = 0, np.inf
+        restored = pb.restoration(state.ev.x.copy())
+        ev = None if restored is None else self._trial(state, np.asarray(restored, dtype=float))
+        # A restored point within ten tolerances will do: the regular QP there is
+        # consistent, and the next steps reach the tolerance.
+        if ev is None or ev.max_violation > 10.0 * opts.feasibility:
+            state.unrestored = True
+            return
+        state.ev, state.elastic, state.damping = ev, False, 0.0
+        state.recent.clear()
+        state.full_step, state.newton, state.curvature_mult = False, False, None
+        state.B = self._gauss_newton(ev) if opts.hessian == "gauss_newton" else np.eye(pb.n)
+        state.bfgs_scaled = False
 
     def _record(self, state: _SQPState, k: int, step_norm: float, kkt: float, penalty: float,
                 alpha: float, step: _Step) -> None:
@@ -556,9 +687,11 @@ class _SQPSolver:
         info = IterationInfo(iteration=k, f=ev.f, max_violation=ev.max_violation,
                              step_norm=step_norm, kkt=kkt, merit=ev.f + penalty * ev.violation,
                              alpha=alpha, penalty=penalty, elastic=step.elastic,
-                             qp_iterations=step.qp_iterations,
+                             qp_iterations=self._tally[0], qp_largest=self._tally[1],
+                             qp_count=self._tally[2],
                              hessian="B" if self.options.hessian == "bfgs"
                              else "N" if state.newton else "G")
+        self._tally = [0, 0, 0]
         state.history.append(info)
         if self.options.verbose:
             print(info.format())
@@ -568,6 +701,8 @@ class _SQPSolver:
     def _result(self, state: _SQPState, k: int, mult: Multipliers, kkt: float, status: Status,
                 message: str, start: float) -> SQPResult:
         ev = state.ev
+        if state.restorations:
+            message += f" ({state.restorations} feasibility restoration(s) tried)"
         return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=k, multipliers=mult,
                          kkt_residual=float(kkt), max_violation=ev.max_violation,
                          wall_time=time.perf_counter() - start,
