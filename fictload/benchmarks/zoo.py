@@ -352,6 +352,13 @@ def _path_points(rng: np.random.Generator, start: np.ndarray, planar: bool, size
                             for t in angles])
 
 
+def _spread(weights: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+    """``np.kron(weights, jacobian)`` (m, len(weights) * n) for a vector of weights:
+    d f(q_k) / d Y of ``q_k = weights @ Y`` (the same products, without kron's cost)."""
+    return (weights[:, None, None] * jacobian[None]).transpose(1, 0, 2).reshape(
+        jacobian.shape[0], -1)
+
+
 def _rest_to_rest_expansion(nc: int) -> np.ndarray:
     """E (nc, nc - 2) with P = E Y meeting P1 = P0 and P_{nc-2} = P_{nc-1}."""
     E = np.zeros((nc, nc - 2))
@@ -410,20 +417,29 @@ def tracked_motion(rng: np.random.Generator, robot: RobotModel, link: str,
         Q = np.array(postures)
         Y0 = np.linalg.lstsq(B0 @ E, Q, rcond=None)[0]
 
-        def residual(y, Y0=Y0, targets=targets, direction=direction):
+        weights = B0 @ E  # (N, nc - 2): q_k = weights[k] @ Y
+        cache: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+        def residual(y, Y0=Y0, targets=targets, direction=direction, weights=weights,
+                     cache=cache):
+            # least_squares asks for the value and the Jacobian at the same y: one pass.
+            key = y.tobytes()
+            if key in cache:
+                return cache[key]
             Y = y.reshape(CONTROL_POINTS - 2, n)
-            qs = B0 @ E @ Y
             res, jac = [], []
-            for k, qk in enumerate(qs):
+            for k, qk in enumerate(weights @ Y):
                 parts = kin.evaluate(qk, axis)
                 res.append((parts[0] - targets[k]) / tol)
-                jac.append(np.kron((B0 @ E)[k], parts[1]) / tol)
+                jac.append(_spread(weights[k], parts[1]) / tol)
                 if axis is not None:
                     res.append((parts[2] - direction) / 0.005)
-                    jac.append(np.kron((B0 @ E)[k], parts[3]) / 0.005)
+                    jac.append(_spread(weights[k], parts[3]) / 0.005)
             res.append(1e-2 * (y - Y0.ravel()))
             jac.append(1e-2 * np.eye(y.size))
-            return np.concatenate(res), np.vstack(jac)
+            cache.clear()
+            cache[key] = (np.concatenate(res), np.vstack(jac))
+            return cache[key]
 
         solved = least_squares(lambda y: residual(y)[0], Y0.ravel(),
                                jac=lambda y: residual(y)[1], method="lm", max_nfev=200)
