@@ -797,3 +797,27 @@ def write_manifest(tasks: Sequence[ZooTask], folder: str | Path) -> Path:
     path = Path(folder) / "zoo-tasks.json"
     path.write_text(json.dumps([t.as_dict() for t in tasks], indent=1) + "\n")
     return path
+
+
+def read_manifest(folder: str | Path) -> list[ZooTask]:
+    """The tasks of a folder :func:`write_manifest` wrote, each file checked against its
+    digest (a changed file is an error: regenerate instead).
+
+    Raises:
+        FictloadError: A file is missing or differs from when it was generated.
+    """
+    folder = Path(folder)
+    tasks = []
+    for entry in json.loads((folder / "zoo-tasks.json").read_text()):
+        made = ZooTask(**{**entry, "task_file": folder / entry["task_file"],
+                          "model_file": folder / entry["model_file"]})
+        try:
+            digest = hashlib.sha256(made.task_file.read_bytes()
+                                    + made.model_file.read_bytes()).hexdigest()
+        except OSError as exc:
+            raise FictloadError(f"{folder}: zoo task {made.name}: {exc}") from None
+        if digest != made.digest:
+            raise FictloadError(f"{folder}: zoo task {made.name} changed since it was "
+                                "generated (digest mismatch): regenerate the set")
+        tasks.append(made)
+    return tasks

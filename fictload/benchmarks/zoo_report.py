@@ -15,10 +15,12 @@ feasible point).
   refuses it at setup with exit code 2, before any planning: a true and clear answer).
 
 **Wrong verdicts** are the false claims among the failures: ``optimal`` on a task whose
-motion does not re-check feasible or that is infeasible by construction, and
+motion does not re-check feasible or that is infeasible by construction,
 ``infeasible`` on a task that is feasible by construction or where some solver found a
-feasible motion. Other failures (``iteration_limit``, ``error``, ``timeout``, a local
-optimum costlier than the best) are not successes but claim nothing false.
+feasible motion, and a task rejected at setup (e.g. a path point called out of reach)
+when the generator's known motion tracks its whole path. Other failures
+(``iteration_limit``, ``error``, ``timeout``, a local optimum costlier than the best)
+are not successes but claim nothing false.
 
 **Times**: the shifted geometric mean ``exp(mean(log(t + s))) - s`` with ``s`` =
 :data:`SHIFT` (10 ms), over every task, of the solve time (what ``PlanResult.wall_time``
@@ -92,6 +94,10 @@ def judge(tasks: Sequence[Mapping[str, Any]], results: Mapping[str, Mapping[str,
                 wrong = "optimal, but the re-check finds the motion infeasible"
             elif status == "optimal" and task["verdict"] == "infeasible":
                 wrong = "optimal on a task infeasible by construction"
+            elif status == "rejected" and task["recipe"] != "out_of_reach":
+                wrong = ("rejected as out of reach, but the task's known motion tracks the "
+                         "path" if "out of reach" in e.get("message", "") else
+                         "rejected at setup")
             elif status == "infeasible" and expected == "feasible":
                 wrong = ("infeasible on a task feasible by construction"
                          if task["verdict"] == "feasible" else
