@@ -171,6 +171,28 @@ def summarise(tasks: Sequence[Mapping[str, Any]], results: Mapping[str, Mapping[
     return {"solvers": table, "verdicts": verdicts, "counted_times": times}
 
 
+def _solver_table(summary: Mapping[str, Any]) -> list[str]:
+    """The per-solver table's lines."""
+    lines = ["| solver | success | known verdicts right | wrong verdicts | solve [s] | "
+             "end to end [s] | process [s] | solve, measured [s] | worst ratio | "
+             "costlier than best | largest cost gap | largest QP [ProxSuite it.] | "
+             "tasks with a QP > 1000 it. |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for solver, s in summary["solvers"].items():
+        gap = s["largest_cost_gap"]
+        lines.append(
+            f"| {solver} | {s['successes']}/{s['tasks']} ({100 * s['success_rate']:.0f} %) "
+            f"| {s['known_successes']}/{s['known']} | {len(s['wrong'])} "
+            f"({len(s['wrong_known'])} known) | {_fmt(s['sgm_solve_s'])} "
+            f"| {_fmt(s['sgm_end_to_end_s'])} | {_fmt(s['sgm_process_s'])} "
+            f"| {_fmt(s['sgm_solve_measured_s'])} "
+            f"| {s['worst_ratio']:.1f} ({s['worst_ratio_task']}) "
+            f"| {s['costlier_than_best']} | {_fmt(gap, '.2e') if gap is not None else '–'} "
+            f"| {s['largest_qp_iterations'] if s['largest_qp_iterations'] is not None else '–'}"
+            f" | {s['tasks_with_qp_over_1000']} |")
+    return lines
+
+
 def _count(values) -> dict[str, int]:
     out: dict[str, int] = {}
     for v in values:
@@ -183,8 +205,10 @@ def _fmt(value: float | None, spec: str = ".3f") -> str:
         else format(value, spec)
 
 
-def markdown(data: Mapping[str, Any], title: str = "Zoo benchmark") -> str:
-    """The record as Markdown: the per-solver table, wrong verdicts, every task."""
+def markdown(data: Mapping[str, Any], title: str = "Zoo benchmark",
+             before: Mapping[str, Any] | None = None) -> str:
+    """The record as Markdown: the per-solver table (and that of an earlier record
+    ``before`` on the same set, if given), wrong verdicts, every task."""
     summary = data["summary"]
     solvers = list(summary["solvers"])
     tasks = data["tasks"]
@@ -206,26 +230,24 @@ def markdown(data: Mapping[str, Any], title: str = "Zoo benchmark") -> str:
              "*process* = the whole `plan` process (interpreter and imports included); "
              "*measured* = the solve times as measured, successes or not. *worst ratio*: "
              "largest solve-time ratio (shifted) to the fastest solver on a task.", "",
-             "| solver | success | known verdicts right | wrong verdicts | solve [s] | "
-             "end to end [s] | process [s] | solve, measured [s] | worst ratio | "
-             "costlier than best | largest cost gap | largest QP [ProxSuite it.] | "
-             "tasks with a QP > 1000 it. |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    for solver, s in summary["solvers"].items():
-        gap = s["largest_cost_gap"]
-        lines.append(
-            f"| {solver} | {s['successes']}/{s['tasks']} ({100 * s['success_rate']:.0f} %) "
-            f"| {s['known_successes']}/{s['known']} | {len(s['wrong'])} "
-            f"({len(s['wrong_known'])} known) | {_fmt(s['sgm_solve_s'])} "
-            f"| {_fmt(s['sgm_end_to_end_s'])} | {_fmt(s['sgm_process_s'])} "
-            f"| {_fmt(s['sgm_solve_measured_s'])} "
-            f"| {s['worst_ratio']:.1f} ({s['worst_ratio_task']}) "
-            f"| {s['costlier_than_best']} | {_fmt(gap, '.2e') if gap is not None else '–'} "
-            f"| {s['largest_qp_iterations'] if s['largest_qp_iterations'] is not None else '–'}"
-            f" | {s['tasks_with_qp_over_1000']} |")
+             *_solver_table(summary)]
     lines += ["", "Statuses: " + "; ".join(
         f"{solver}: " + ", ".join(f"{k} {v}" for k, v in s["statuses"].items())
-        for solver, s in summary["solvers"].items()), "", "## Wrong verdicts", ""]
+        for solver, s in summary["solvers"].items())]
+    if before is not None:
+        same = [t["digest"] for t in before["tasks"]] == [t["digest"] for t in tasks]
+        lines += ["", f"## Before: commit `{before['commit'][:12]}` on `{before['branch']}`, "
+                  f"{before['date']}", "",
+                  ("The same tasks (every file's digest agrees)." if same else
+                   "**Not the same tasks** (file digests differ): compare with care."),
+                  f"Load average at its start: "
+                  f"{', '.join(f'{x:.1f}' for x in before['machine']['load_average'])}; "
+                  f"{before['jobs']} plan(s) at a time.", "",
+                  *_solver_table(before["summary"]), ""]
+        for solver, s in before["summary"]["solvers"].items():
+            lines.append(f"- wrong verdicts of {solver} before: "
+                         + (", ".join(s["wrong"]) or "none"))
+    lines += ["", "## Wrong verdicts", ""]
     any_wrong = False
     for name, v in summary["verdicts"].items():
         for solver, r in v["solvers"].items():

@@ -317,6 +317,17 @@ def _indices(text: str | None, count: int) -> list[int] | None:
     return out
 
 
+def _judged(path: Path) -> dict[str, Any]:
+    """A record read back, its summary recomputed by today's rules (the same for every
+    record a report compares)."""
+    from . import zoo_report
+
+    data = json.loads(path.read_text())
+    data["summary"] = zoo_report.summarise(data["tasks"], data["results"], data["solvers"],
+                                           data["deadline_s"])
+    return data
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Command line of ``scripts/bench_zoo.py``."""
     import argparse
@@ -348,13 +359,17 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="record folder (default benchmarks/)")
     parser.add_argument("--name", default="zoo", help="record name (default zoo)")
     parser.add_argument("--title", default="Zoo benchmark")
+    parser.add_argument("--before", default=None,
+                        help="name of an earlier record in the same folder (e.g. "
+                             "zoo-before) whose per-solver table the report repeats")
     parser.add_argument("--markdown-only", action="store_true",
                         help="only regenerate the .md from the record's .json")
     args = parser.parse_args(argv)
     folder = Path(args.output) if args.output else record.RECORDS
+    before = _judged(folder / f"{args.before}.json") if args.before else None
     if args.markdown_only:
-        data = json.loads((folder / f"{args.name}.json").read_text())
-        record.write(args.name, data, zoo_report.markdown(data, args.title), folder)
+        data = _judged(folder / f"{args.name}.json")
+        record.write(args.name, data, zoo_report.markdown(data, args.title, before), folder)
         return
     solvers = [s for s in args.solvers.split(",") if s]
     unknown = [s for s in solvers if s not in SOLVERS]
@@ -367,7 +382,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         raise SystemExit("--reuse needs --tasks-dir")
     data = benchmark(solvers, only, args.seed, args.count, args.deadline, args.jobs,
                      Path(args.tasks_dir) if args.tasks_dir else None, args.reuse)
-    text = zoo_report.markdown(data, args.title)
+    text = zoo_report.markdown(data, args.title, before)
     paths = record.write(args.name, data, text, folder)
     print(text.split("## Wrong verdicts")[0])
     print("wrote " + ", ".join(map(str, paths)))
