@@ -301,7 +301,11 @@ def _short_solve(transcription: Transcription, x0: np.ndarray, solver: str,
                  ) -> tuple[np.ndarray, float, float, int, str]:
     """A few iterations from x0: (end point, unscaled cost, violation, iterations, status)."""
     with transcription.unit_cost_at(x0):
-        solution, _ = solve_transcription(transcription, x0, solver, options, progress)
+        # No feasibility restoration in a short solve: its phase-1 would cost more than the
+        # short solve (an infeasible 8-joint zoo task: 33 s for 5 iterations), and the
+        # verdict stage runs phase-1 from every seed if it comes to that.
+        solution, _ = solve_transcription(transcription, x0, solver, options, progress,
+                                          restore=False)
     x = solution.x
     return (x, float(transcription.objective(x)[0]), transcription.max_violation(x),
             solution.iterations, solution.status)

@@ -22,7 +22,7 @@ from .task import SolverOptions
 from .transcription import Transcription
 
 
-def to_nlp(tr: Transcription) -> NLPProblem:
+def to_nlp(tr: Transcription, restore: bool = True) -> NLPProblem:
     """The transcription as an :class:`~fictload.solvers.problem.NLPProblem`.
 
     The energy cost is a sum of squares (sum r^2 = 0.5 |sqrt(2) r|^2), handed over as a
@@ -33,7 +33,8 @@ def to_nlp(tr: Transcription) -> NLPProblem:
     majorizing parabola, :func:`~fictload.planning.costs.smooth_abs_majorizer`), and
     ``second_order`` the rest of the exact Hessian. The SQP's metabolic solves are
     continued in the smoothing (:mod:`fictload.planning.continuation`). Its feasibility
-    restoration is the phase-1 solve (:func:`~fictload.planning.feasibility.phase1`).
+    restoration is the phase-1 solve (:func:`~fictload.planning.feasibility.phase1`),
+    unless ``restore`` is False.
     """
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(tr.vector(np.zeros((tr.nc, tr.nv))))
@@ -67,20 +68,22 @@ def to_nlp(tr: Transcription) -> NLPProblem:
         constraints=constraints, n_eq=len(b), n_in=len(c), l_in=inf(lower), u_in=inf(upper),
         lb=inf(lb), ub=inf(ub),
         curvature=lambda x, y, z: tr.constraint_curvature(x, z),
-        second_order=lambda x, y, z: tr.second_order(x, z), restoration=restoration)
+        second_order=lambda x, y, z: tr.second_order(x, z),
+        restoration=restoration if restore else None)
 
 
 def solve_transcription(transcription: Transcription, x0: np.ndarray, name: str,
                         options: SolverOptions,
-                        progress: Callable[[str], None] | None = None
-                        ) -> tuple[SQPResult, list[dict[str, float]]]:
-    """Solve with back end ``name`` (``sqp``, ``slsqp`` or ``ipopt``) from x0.
+                        progress: Callable[[str], None] | None = None,
+                        restore: bool = True) -> tuple[SQPResult, list[dict[str, float]]]:
+    """Solve with back end ``name`` (``sqp``, ``slsqp`` or ``ipopt``) from x0
+    (``restore``: let the SQP restore feasibility with a phase-1, :func:`to_nlp`).
 
     Returns:
         The solver's own result (message prefixed with the back end's name) and one record
         per iteration (cost, violation, step, kkt, alpha) for the outputs.
     """
-    problem = to_nlp(transcription)
+    problem = to_nlp(transcription, restore)
     history: list[dict[str, float]] = []
 
     def callback(info: IterationInfo) -> None:
