@@ -114,6 +114,7 @@ class Start:
             solve).
         points: Every seed's start by name (free vectors), for the verdict stage
             (:mod:`fictload.planning.verdict`).
+        settled: The verdict was settled before any short solve (no solve is needed).
     """
 
     x: np.ndarray
@@ -123,6 +124,7 @@ class Start:
     build_time: float = 0.0
     solve_time: float = 0.0
     points: tuple[tuple[str, np.ndarray], ...] = ()
+    settled: bool = False
 
     def budget(self, options: SolverOptions) -> SolverOptions:
         """The full solve's options: the task's cap less the winner's short solve, so
@@ -135,7 +137,9 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                    transcription: Transcription, solver: str,
                    given: Mapping[str, np.ndarray] | None = None,
                    progress: Callable[[str], None] | None = None,
-                   prebuilt: Mapping[str, tuple[np.ndarray, float]] | None = None) -> Start:
+                   prebuilt: Mapping[str, tuple[np.ndarray, float]] | None = None,
+                   settle: Callable[[tuple[tuple[str, np.ndarray], ...]], bool] | None = None
+                   ) -> Start:
     """Where the full solve starts: the given postures, or the best seed of ``auto``.
 
     Args:
@@ -147,6 +151,9 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
         prebuilt: Seeds of :data:`SEEDS` already constructed, by name: (free vector,
             construction time [s]), e.g. the ``relative`` one the quick static screen
             needed.
+        settle: Called with every seed's start (by name) once they are built, before any
+            short solve; True means the verdict is settled without a solve (every start
+            certified infeasible) and the multi-start stops there (:attr:`Start.settled`).
     """
     if isinstance(task.initial_guess, dict) and not given:
         started = time.perf_counter()
@@ -159,6 +166,10 @@ def starting_point(task: Task, robot: RobotModel, effort: np.ndarray,
                                       lower, upper) for name, P in (given or {}).items()}
     seeds = _built(task, robot, effort, transcription, solver, names, extra, prebuilt or {},
                    progress)
+    points = tuple((f"seed {seed.name}", seed.x) for seed in seeds)
+    if settle is not None and settle(points):
+        return Start(seeds[0].x, "", build_time=sum(s.build_time for s in seeds),
+                     solve_time=sum(s.solve_time for s in seeds), points=points, settled=True)
     return _best(task, transcription, solver, seeds, progress)
 
 

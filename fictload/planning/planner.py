@@ -41,7 +41,7 @@ from .guess import (
 )
 from .task import SolverOptions, Task, load_task, task_models
 from .transcription import Transcription
-from .verdict import Attempt, Evidence, Verdict, judge, search
+from .verdict import Attempt, Evidence, Verdict, certified, judge, search
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,10 +353,15 @@ def plan(task: Task | str | os.PathLike, progress: Callable[[str], None] | None 
     diagnosis, prebuilt = _screen(setup, check_first, screen, progress)
     evidence = Evidence()
     start = _starts(setup, diagnosis, seeds, prebuilt, evidence, progress)
-    # The seeds' short solves and the screen's phase-1 are solver iterations (the short
+    # The seeds' short solves and the phase-1 solves are solver iterations (the short
     # solves count toward the cap): solve time, not setup.
     setup_time = (time.perf_counter() - setup.started - start.solve_time
                   - sum(a.result.wall_time for a in evidence.attempts))
+    if start.settled:
+        # Every start's phase-1 certified infeasibility before any solve (a task the
+        # screen flags, certified from its postures and then from every seed).
+        return _result(setup, diagnosis, start, None, [], 0, certified(evidence),
+                       setup_time)
     solution, history, violations = _solve(setup.transcription, start.x, setup.solver,
                                            start.budget(setup.task.solver), progress)
     iterations = start.iterations + solution.iterations
@@ -429,8 +434,17 @@ def _starts(setup: _Setup, diagnosis: Diagnosis | None,
         found = search(tr, screened, setup.tolerance, evidence, progress)
         if found is not None:
             seeds = {**(seeds or {}), "phase1": tr.control_points(found.result.x)}
+
+    def settle(points: tuple[tuple[str, np.ndarray], ...]) -> bool:
+        # Certified from the screen's postures: phase-1 from every seed too, before any
+        # short solve; if each certifies, no solve is needed (the paper's 10 kN pull
+        # as stated: 5 phase-1 solves, no multi-start, no SQP on an infeasible task).
+        return (certified(evidence) is not None
+                and search(tr, points, setup.tolerance, evidence, progress) is None
+                and certified(evidence) is not None)
+
     start = starting_point(setup.task, setup.robot, setup.effort, tr, setup.solver, seeds,
-                           progress, prebuilt)
+                           progress, prebuilt, settle if screened else None)
     return dataclasses.replace(start, points=(*screened, *start.points))
 
 
@@ -443,9 +457,9 @@ def _verdict(setup: _Setup, solution: SQPResult, violations: dict[str, dict[str,
                  evidence, restart=restart, progress=progress)
 
 
-def _result(setup: _Setup, diagnosis: Diagnosis | None, start: Start, solution: SQPResult,
-            history: list[dict[str, float]], iterations: int, verdict: Verdict,
-            setup_time: float) -> PlanResult:
+def _result(setup: _Setup, diagnosis: Diagnosis | None, start: Start,
+            solution: SQPResult | None, history: list[dict[str, float]], iterations: int,
+            verdict: Verdict, setup_time: float) -> PlanResult:
     """The :class:`PlanResult` of the verdict: for ``infeasible`` the motion is the least
     violating phase-1 point, else the solver's."""
     tr = setup.transcription

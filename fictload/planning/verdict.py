@@ -115,6 +115,19 @@ def search(transcription: Transcription, starts: Sequence[tuple[str, np.ndarray]
     return None
 
 
+def certified(evidence: Evidence) -> Verdict | None:
+    """The ``infeasible`` verdict if every phase-1 so far converged above the tolerance
+    (and at least one ran), else None."""
+    if (not evidence.attempts or evidence.feasible() is not None
+            or not all(a.result.converged for a in evidence.attempts)):
+        return None
+    best = evidence.best()
+    certificate = dataclasses.replace(best.result, start=best.start,
+                                      starts=len(evidence.attempts))
+    return Verdict("infeasible", f"infeasible: {certificate.message()}", certificate.x,
+                   certificate=certificate, attempts=tuple(evidence.attempts))
+
+
 def judge(transcription: Transcription, solution: SQPResult, worst: float,
           starts: Sequence[tuple[str, np.ndarray]], tolerance: float, evidence: Evidence,
           restart: bool = True, progress: Callable[[str], None] | None = None) -> Verdict:
@@ -142,12 +155,11 @@ def judge(transcription: Transcription, solution: SQPResult, worst: float,
                        "constraint (not optimal)", solution.x, attempts=attempts())
     found = search(transcription, [("end point", solution.x), *starts], tolerance, evidence,
                    progress)
+    infeasible = certified(evidence)
+    if infeasible is not None:
+        return infeasible
     best = evidence.best()
     count = len(evidence.attempts)
-    if found is None and all(a.result.converged for a in evidence.attempts):
-        certificate = dataclasses.replace(best.result, start=best.start, starts=count)
-        return Verdict("infeasible", f"infeasible: {certificate.message()}", certificate.x,
-                       certificate=certificate, attempts=attempts())
     status = "iteration_limit" if solution.status == "iteration_limit" else "error"
     if found is not None:
         if restart and status == "error":
