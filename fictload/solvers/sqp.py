@@ -320,8 +320,12 @@ class _SQPSolver:
             # No certificate either way: steer on the elastic QP alone.
             feasibility_length, achievable, residual = np.inf, 0.0, np.inf
         if (feasibility.solved and ev.max_violation > opts.feasibility
-                and feasibility_length <= opts.infeasibility_tol):
-            # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0.
+                and feasibility_length <= opts.infeasibility_tol
+                and achievable <= 0.01 * ev.violation):
+            # The feasibility QP's multipliers certify it: J' lambda + z_box ~ 0. (A short
+            # p_F alone is no certificate: just above the tolerance, a step of 1e-7 removes
+            # the whole violation; after a restoration to 2e-6 that called a feasible zoo
+            # task infeasible.)
             return self._qp_step(ev, feasibility, True, state.penalty, infeasible=True)
 
         if (not multipliers_exploded and feasibility.solved
