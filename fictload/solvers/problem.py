@@ -192,8 +192,6 @@ class SQPOptions:
         multiplier_limit: Enter elastic mode when QP multipliers exceed
             ``multiplier_limit * max(1, ||grad f||_inf, ||B p||_inf)`` (stationarity of
             the QP ties them to ``g + B p``).
-        steering: Share of the feasibility step's decrease of the linearised violation
-            that an elastic step must achieve before the penalty stops rising.
         elastic_stall: With ``problem.restoration``: after this many elastic steps in a
             row that did not halve the violation, restore feasibility and go on from there
             (at most ``max_restorations`` times per solve).
@@ -244,7 +242,6 @@ class SQPOptions:
     max_damping: float = 1.0
     elastic_stall: int = 5
     max_restorations: int = 2
-    steering: float = 0.1
     consistency_iterations: int = 3
     armijo: float = 1e-4
     max_line_search: int = 40

@@ -338,11 +338,10 @@ class _SQPSolver:
                 state.elastic = False
                 return self._qp_step(ev, sol, False, state.penalty)
 
-        # Steering (Byrd, Nocedal & Waltz): raise the penalty until the step removes a
-        # fair share (opts.steering) of the violation that the feasibility step removes.
-        # (Relative to what a step of its own length could remove, as before, a step kept
-        # short by B passed with a tiny decrease: the 3R task at 9,903 N stayed elastic at
-        # mu = 1 for 190 iterations, the violation creeping 3e-3 -> 1e-3.)
+        # Steering: raise the penalty until the step removes a fair share of the violation
+        # that a step of its length could remove (m is convex, so the step t * p_F,
+        # 0 <= t <= 1, removes at least t * achievable). (Without the length ratio, as in
+        # Byrd, Nocedal & Waltz, the 3R task at 9,903 N took the same first 38 steps.)
         penalty = state.penalty
         step = None
         for _ in range(8):
@@ -350,8 +349,9 @@ class _SQPSolver:
             if not sol.solved:
                 break
             step = self._qp_step(ev, sol, True, penalty)
-            if (penalty >= opts.max_penalty or ev.violation - step.linear_violation
-                    >= opts.steering * achievable):
+            ratio = min(1.0, float(np.max(np.abs(sol.x))) / max(feasibility_length, 1e-300))
+            if (penalty >= opts.max_penalty
+                    or ev.violation - step.linear_violation >= 0.1 * ratio * achievable):
                 break
             penalty = min(10.0 * penalty, opts.max_penalty)
         if step is None:
