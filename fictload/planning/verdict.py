@@ -62,10 +62,14 @@ class Evidence:
         return next((a for a in self.attempts if a.result.feasible), None)
 
     def best(self) -> Attempt | None:
-        """The attempt with the smallest violation reached (converged ones first)."""
+        """The attempt with the smallest violation reached: converged ones first, and of
+        those the ones that held the path and orientation (their ``t*`` measures the
+        loads with the motion on its path; a fallback's trades the two, a smaller number
+        of another problem)."""
         if not self.attempts:
             return None
-        return min(self.attempts, key=lambda a: (not a.result.converged, a.result.value))
+        return min(self.attempts, key=lambda a: (not a.result.converged,
+                                                 not a.result.held, a.result.value))
 
 
 @dataclass(frozen=True, eq=False)
