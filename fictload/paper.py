@@ -59,8 +59,10 @@ class Reproduction:
         cases: The planned cases, in :data:`CASES` order, then the largest feasible pull.
         invariance: Per pair (plain, fict): max |q difference| [rad], max |tau
             difference| [N m], time ratio fict / plain.
-        largest_pull: Largest pull [N] feasible under the stated limits (static bisection,
-            confirmed by planning).
+        largest_pull: Largest pull [N] under the stated limits with an optimal plan: the
+            static bisection's, stepped down by 0.5 % until a plan within
+            :data:`PULL_ITERATIONS` iterations is optimal.
+        static_pull: The static bisection's largest pull [N] (holding still at 21 samples).
         link3_force: Range of the constraint force along link 3 [N] while it carries the
             10 kN pull (joint-1 8700 N m case, t in [0.25, 1.75] s).
     """
@@ -68,7 +70,15 @@ class Reproduction:
     cases: list[Case]
     invariance: dict[str, tuple[float, float, float]] = field(default_factory=dict)
     largest_pull: float = float("nan")
+    static_pull: float = float("nan")
     link3_force: tuple[float, float] = (float("nan"), float("nan"))
+
+
+#: Iteration cap of each plan of the largest-pull search. Next to the static bisection's
+#: pull (9,903 N, 1 % below the infeasible 10 kN) the feasible set is thin: a plan there
+#: spent its whole cap of 200 (27 s CPU) with a feasible last iterate but no optimum,
+#: while 0.5 % lower the plan is optimal in 3 iterations.
+PULL_ITERATIONS = 60
 
 
 def _with_pull(task: Task, force: float) -> Task:
@@ -130,16 +140,17 @@ def reproduce_3r(outdir: str | Path, solver: str | None = None, plots: bool = Tr
     base = load_task(TASKS / "planar3r_pull_10kN.yaml").with_changes(samples=21)
     if progress:
         progress("== largest pull feasible under the stated limits")
-    largest = largest_feasible_pull(base, progress=progress)
+    largest = static = largest_feasible_pull(base, progress=progress)
     if np.isfinite(largest):
         task = _with_pull(load_task(TASKS / "planar3r_pull_10kN_fict.yaml"), largest)
+        task = task.with_changes(solver=replace(task.solver, max_iter=PULL_ITERATIONS))
         result = plan(task, solver=solver)
         while result.status != "optimal" and largest > 1000.0:
             largest = float(np.floor(0.995 * largest))  # dynamic effects cost a little more
             result = plan(_with_pull(task, largest), solver=solver)
         folder = outdir / "planar3r_pull_largest_feasible"
         write_outputs(result, folder, plots=plots)
-        cases.append(Case(f"pull {largest:.0f} N (largest feasible) + fict", result, folder,
+        cases.append(Case(f"pull {largest:.0f} N (largest optimal) + fict", result, folder,
                           tuple(verify_result(result)) if result.status == "optimal" else ()))
     link3 = by_name["pull 10 kN, j1 8700 N m + fict"].result
     force = (float("nan"), float("nan"))
@@ -147,7 +158,7 @@ def reproduce_3r(outdir: str | Path, solver: str | None = None, plots: bool = Tr
         fx = link3.constraint_loads(np.linspace(0.25, 1.75, 61))["j3"].values[:, 0]
         force = (float(fx.min()), float(fx.max()))
     return Reproduction(cases=cases, invariance=invariance, largest_pull=largest,
-                        link3_force=force)
+                        static_pull=static, link3_force=force)
 
 
 def verify_result(result: PlanResult) -> list[Check]:

@@ -49,7 +49,8 @@ def main(outdir: Path, human: bool = False) -> int:
     lo, hi = rep.link3_force
     say(f"constraint force along link 3 at joint 3 (10 kN, j1 8700 N m), t in [0.25, 1.75] s: "
         f"{lo:.0f} .. {hi:.0f} N")
-    say(f"largest pull feasible under the stated limits: {rep.largest_pull:.0f} N")
+    say(f"largest pull under the stated limits with an optimal plan: {rep.largest_pull:.0f} N "
+        f"(holding still, the static bisection's largest: {rep.static_pull:.0f} N)")
     stated = next(c for c in rep.cases if c.name == "pull 10 kN as stated")
     say(f"10 kN as stated: {stated.result.message}")
     if human:

@@ -655,7 +655,7 @@ class _SQPSolver:
         elastic steps; the solve goes on from the restored point with a fresh Hessian.
 
         An inconsistent linearisation near a thin feasible set (the 3R task at 9,903 N,
-        1.2 % from the largest feasible pull) kept the SQP elastic for 190 iterations with
+        1 % below the infeasible 10 kN) kept the SQP elastic for 190 iterations with
         the violation creeping 3e-3 -> 1e-3, on elastic QPs of up to 33,000 ProxSuite
         iterations; a phase-1 solve there finds a feasible motion in a second.
         """
