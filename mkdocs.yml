@@ -74,6 +74,7 @@ nav:
       - Dynamics and verification: dynamics.md
       - Recorded motions: recorded.md
       - Planning and verdicts: planning.md
+      - Verdicts and their evidence: planning-verdicts.md
       - Names and files: names-and-files.md
       - Parameter sweeps: sweeps.md
       - Solvers: solvers.md
