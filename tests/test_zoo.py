@@ -25,6 +25,7 @@ BASE_TORQUE = 28      # base torque limit below the tool moment's average, plana
 OUT_OF_REACH = 12     # a path leaving the reach, spatial, 5 joints
 BASE_FORCE = 8        # a vertical prismatic base below the arm's weight, 8 joints
 PRISMATIC = 13        # limits above a known motion's torques, prismatic base, 4 joints
+FAR_BOUND = 0         # constraint-force bound at 5 % of its proven minimum, 6 joints
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +39,7 @@ def built(tmp_path_factory) -> dict[int, zoo.ZooTask]:
 def built_slow(tmp_path_factory) -> dict[int, zoo.ZooTask]:
     folder = tmp_path_factory.mktemp("zoo_slow")
     return {int(t.name[1:3]): t for t in zoo.generate(
-        folder, only=(OUT_OF_REACH, BASE_FORCE, PRISMATIC))}
+        folder, only=(OUT_OF_REACH, BASE_FORCE, PRISMATIC, FAR_BOUND))}
 
 
 def _motion(task, P: np.ndarray, points: int = 2001):
@@ -320,4 +321,15 @@ def test_default_solver_rejects_a_path_out_of_reach(built_slow):
 
 def test_default_solver_calls_the_base_torque_task_infeasible(built):
     result = plan(built[BASE_TORQUE].load())
+    assert result.status == "infeasible", result.message
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="issue 18, item 3: on main a bound far below the "
+                   "proven minimum (like the 3R's 5 N) ends iteration_limit, its phase-1 "
+                   "not converged")
+def test_default_solver_calls_a_far_too_low_force_bound_infeasible(built_slow):
+    made = built_slow[FAR_BOUND]
+    assert made.proof["kind"] == "force_bound" and made.proof["fraction"] == 0.05
+    result = plan(made.load())
     assert result.status == "infeasible", result.message

@@ -577,8 +577,10 @@ def _random_loads(rng: np.random.Generator, family: str, dof: int, weight: float
     return loads
 
 
-def _build(index: int, seed: int, folder: Path) -> ZooTask:
-    """Task ``index`` of the set (deterministic in ``(seed, index)``)."""
+def _build(index: int, seed: int, folder: Path,
+           progress: Callable[[str], None] | None = None) -> ZooTask:
+    """Task ``index`` of the set (deterministic in ``(seed, index)``); ``progress`` hears
+    of every attempt that is drawn again."""
     rng = np.random.default_rng([seed, index])
     verdict, recipe, family = RECIPES[index % len(RECIPES)]
     if recipe == "cycle":
@@ -587,7 +589,7 @@ def _build(index: int, seed: int, folder: Path) -> ZooTask:
     high = {"planar_vertical": 6, "planar_horizontal": 5}.get(family, 9)
     if recipe == "orientation" and family == "spatial":
         low = 6
-    for _attempt in range(20):
+    for attempt in range(20):
         dof = int(rng.integers(low, high + 1))
         convention = str(rng.choice(["standard", "modified"]))
         name = f"z{index:02d}-{recipe}-{family}-{dof}dof"
@@ -627,11 +629,17 @@ def _build(index: int, seed: int, folder: Path) -> ZooTask:
         motion = tracked_motion(rng, robot, link, point, base, family.startswith("planar"),
                                 orientation)
         if motion is None:
+            if progress:
+                progress(f"zoo task {index}, attempt {attempt + 1}: no path tracked on a "
+                         f"{dof}-joint arm; drawing again")
             continue
         made = _finish(rng, index, name, verdict, recipe, family, dof, convention, table,
                        base, motion, robot, cl_joint, folder, model_file)
         if made is not None:
             return made
+        if progress:
+            progress(f"zoo task {index}, attempt {attempt + 1}: its limits or proof did not "
+                     "hold up; drawing again")
     raise FictloadError(f"zoo task {index}: no valid arm and path after 20 attempts")
 
 
@@ -786,7 +794,7 @@ def generate(folder: str | Path, seed: int = SEED, count: int = COUNT,
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     for index in range(count) if only is None else only:
-        made = _build(index, seed, folder)
+        made = _build(index, seed, folder, progress)
         if progress:
             progress(f"generated {made.name}: {made.verdict}")
         yield made
