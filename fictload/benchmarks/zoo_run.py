@@ -90,9 +90,10 @@ def _plan_one(task_file: str, solver: str, counts: list[int],
     else:
         effort = effort_limits(result.task, result.robot)
         check = recheck(result.task, result.robot, result.control_points, effort)
-        steps = [info.qp_iterations for info in result.solution.history] \
-            if result.solution is not None and result.solution.history and \
-            hasattr(result.solution.history[0], "qp_iterations") else []
+        history = result.solution.history if result.solution is not None else ()
+        steps = [getattr(info, "qp_iterations", 0) for info in history]
+        # What the solver itself reports per QP, where it does (the final solve only).
+        reported = [info.qp_largest for info in history if hasattr(info, "qp_largest")]
         record.update(
             status=result.status, message=result.message,
             cost=float(result.cost) if np.isfinite(result.cost) else None,
@@ -101,7 +102,8 @@ def _plan_one(task_file: str, solver: str, counts: list[int],
             seed=result.seed, recheck=check, violation=check["max"],
             solver_violation=max((float(v["max"]) for v in result.violations.values()),
                                  default=0.0),
-            largest_step_qp_iterations=max(steps, default=None))
+            largest_step_qp_iterations=max(steps, default=None),
+            reported_largest_qp_iterations=max(reported, default=None))
     record.update(qps=len(counts), qp_iterations=sum(counts),
                   largest_qp_iterations=max(counts, default=None),
                   qps_over_1000=sum(c > 1000 for c in counts),
