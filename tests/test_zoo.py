@@ -73,6 +73,18 @@ def _fext(model, data, loads):
     return out
 
 
+def _base_load(task, model, P: np.ndarray, points: int = 2001):
+    """The grid [s] and joint 1's torque or force along control points P (nc, nv), by
+    rnea with the loads of :func:`_fext`."""
+    data = model.createData()
+    times, q, v, a = _motion(task, P, points)
+    tau = []
+    for k in range(len(times)):
+        pin.framesForwardKinematics(model, data, q[k])
+        tau.append(pin.rnea(model, data, q[k], v[k], a[k], _fext(model, data, task.loads))[0])
+    return times, np.array(tau)
+
+
 def _average(times, values) -> np.ndarray:
     return np.trapezoid(values, times, axis=0) / (times[-1] - times[0])
 
@@ -162,29 +174,25 @@ def test_base_torque_proof_rechecks(built):
     assert limit == pytest.approx(made.proof["bound"]) and limit < made.proof["minimum"]
     # The known motion tracks the path within its tolerance: its base torque averages
     # at least the proven minimum in magnitude (fine-grid rnea), so it exceeds the limit.
-    times, q, v, a = _motion(task, np.array(made.reference))
-    tau = []
-    for k in range(len(times)):
-        pin.framesForwardKinematics(model, data, q[k])
-        tau.append(pin.rnea(model, data, q[k], v[k], a[k], _fext(model, data, task.loads))[0])
-    assert abs(_average(times, np.array(tau))) >= made.proof["minimum"]
+    times, tau = _base_load(task, model, np.array(made.reference))
+    assert abs(_average(times, tau)) >= made.proof["minimum"]
     # The identity the proof rests on, for a random rest-to-rest motion that ignores the
     # path: mean tau_1 = -(mean moment of gravity and loads about the base axis).
     P = _random_rest_to_rest(task, robot, np.random.default_rng(2))
-    times, q, v, a = _motion(task, P)
+    times, tau = _base_load(task, model, P)
+    q = _motion(task, P)[1]
     origin, axis = np.array(made.proof["origin"]), np.array(made.proof["axis"])
-    tau, moments = [], []
+    moments = []
     for k in range(len(times)):
         pin.framesForwardKinematics(model, data, q[k])
         pin.centerOfMass(model, data, q[k])
-        tau.append(pin.rnea(model, data, q[k], v[k], a[k], _fext(model, data, task.loads))[0])
         weight = data.mass[0] * model.gravity.linear
         moment = np.cross(data.com[0] - origin, weight) @ axis
         for ld in task.loads:
             point = data.oMf[model.getFrameId(ld.frame)].act(np.array(ld.point))
             moment += np.cross(point - origin, ld.force) @ axis
         moments.append(moment)
-    assert _average(times, np.array(tau)) == pytest.approx(
+    assert _average(times, tau) == pytest.approx(
         -_average(times, np.array(moments)), abs=1e-3 * np.abs(moments).max())
 
 
@@ -194,18 +202,12 @@ def test_base_force_proof_rechecks(built_slow):
     assert made.proof["kind"] == "base_force"
     task = made.load()
     robot, _ = task_models(task)
-    model, data = robot.model, robot.model.createData()
+    model = robot.model
     assert task.torque_limits["j1"] < made.proof["minimum"]
     P = _random_rest_to_rest(task, robot, np.random.default_rng(4))
     P[:, 0] = np.clip(P[:, 0], 0.0, 0.4)
-    times, q, v, a = _motion(task, P, 801)
-    force = []
-    for k in range(len(times)):
-        pin.framesForwardKinematics(model, data, q[k])
-        force.append(pin.rnea(model, data, q[k], v[k], a[k],
-                              _fext(model, data, task.loads))[0])
-    assert abs(_average(times, np.array(force))) == pytest.approx(made.proof["minimum"],
-                                                                  rel=2e-3)
+    times, force = _base_load(task, model, P, 801)
+    assert abs(_average(times, force)) == pytest.approx(made.proof["minimum"], rel=2e-3)
 
 
 @pytest.mark.slow
