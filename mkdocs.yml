@@ -85,6 +85,9 @@ nav:
       - Reproducing the paper: paper.md
   - Benchmarks:
       - Overview: benchmarks/index.md
+      - The generated set (zoo): benchmarks-zoo.md
+      - "Record: zoo": benchmarks/zoo.md
+      - "Record: zoo before": benchmarks/zoo-before.md
       - "Record: planner": benchmarks/planner.md
       - "Record: dynamics": benchmarks/dynamics.md
       - "Record: solver tuning": benchmarks/solver-tuning.md
