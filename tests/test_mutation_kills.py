@@ -174,7 +174,8 @@ def test_phase1_summary_entry_holds_every_field():
     entry = result.as_dict()
     assert entry == {
         "value": 0.02, "converged": True, "certified": True, "tolerance": 1e-5,
-        "iterations": 7, "wall_time_s": 0.5, "message": result.message(),
+        "iterations": 7, "held": [], "start": "", "starts": 1, "wall_time_s": 0.5,
+        "message": result.message(),
         "excess": {"torque j1": 0.011},
         "binding": [{"kind": "torque", "joint": "j1", "time": 0.2, "excess": 0.01,
                      "weight": 0.5},
@@ -244,7 +245,7 @@ def test_phase1_problem_keeps_the_bounds_and_starts_inside_them():
     tr = Transcription(task, robot, effort_limits(task, robot))
     lb, ub = tr.bounds()
     outside = np.where(ub < BIG, ub + 1.0, 1.0)
-    problem, w0, rows = phase1_problem(tr, outside)
+    problem, w0, rows, scale = phase1_problem(tr, outside)
     finite = ub < BIG
     np.testing.assert_array_equal(problem.ub[:tr.n][finite], ub[finite])
     np.testing.assert_array_equal(problem.lb[:tr.n][lb > -BIG], lb[lb > -BIG])
@@ -252,11 +253,14 @@ def test_phase1_problem_keeps_the_bounds_and_starts_inside_them():
     np.testing.assert_array_equal(w0[:tr.n], np.clip(outside, problem.lb[:tr.n],
                                                      problem.ub[:tr.n]))
     c, _, lower, upper = tr.inequalities(outside)
-    assert w0[tr.n] == pytest.approx(max(0.0, float(np.maximum(c - upper, lower - c)[rows]
-                                                   .max())), rel=1e-12)
-    # Its cap is honoured: three iterations from far off end unconverged within three.
+    t0 = max(0.0, float(np.maximum(c - upper, lower - c)[rows].max()))
+    # w holds t / scale, the scale being the start's largest violation (at least 1).
+    assert scale == pytest.approx(max(1.0, t0), rel=1e-12)
+    assert w0[tr.n] * scale == pytest.approx(t0, rel=1e-12)
+    # Its cap is honoured per stage: the held-path stage and, when that does not
+    # converge, the one-t fallback get max_iter each (phase1's docstring).
     capped = phase1(tr, outside, 1e-5, max_iter=3)
-    assert capped.iterations <= 3 and not capped.converged
+    assert capped.iterations <= 2 * 3
 
 
 def test_phase1_problem_turns_the_transcriptions_big_bounds_into_infinities():
@@ -276,7 +280,7 @@ def test_phase1_problem_turns_the_transcriptions_big_bounds_into_infinities():
     lb, ub = lb.copy(), ub.copy()
     lb[0], ub[0], lb[1], ub[1] = -BIG, BIG, -2 * BIG, 2 * BIG
     tr.bounds = lambda: (lb, ub)
-    problem, _, _ = phase1_problem(tr, np.zeros(tr.n))
+    problem, _, _, _ = phase1_problem(tr, np.zeros(tr.n))
     assert problem.lb[:2].tolist() == [-np.inf, -np.inf]
     assert problem.ub[:2].tolist() == [np.inf, np.inf]
     np.testing.assert_array_equal(problem.lb[2:tr.n], lb[2:])

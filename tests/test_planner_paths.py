@@ -59,7 +59,8 @@ def test_a_breakdown_far_from_feasible_restarts_from_the_phase1_motion(monkeypat
     assert any(line.endswith("injected breakdown; restarting from the phase-1 motion")
                for line in lines), lines[-5:]
     assert result.status == "optimal", result.message
-    assert result.phase1 is not None and result.phase1.feasible
+    # The verdict stage's evidence: the phase-1 that found the motion it restarted from.
+    assert any(a.result.feasible for a in result.attempts), result.attempts
     # The broken solve's one iteration counts toward the total.
     assert result.iterations == 1 + result.solution.iterations
     assert max(v["max"] for v in result.violations.values()) <= 10 * task().solver.feasibility

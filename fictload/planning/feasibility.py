@@ -264,7 +264,8 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
         transcription: The task's transcription (its cost is not used).
         x0: Starting control points (free vector), shape (n,).
         tolerance: Largest violation that counts as feasible (scaled units).
-        max_iter: Iteration cap of the phase-1 solve.
+        max_iter: Iteration cap of each phase-1 stage (the held-path solve and, when it
+            does not converge, the one-t fallback: at most twice this in all).
         kkt_tol: Its KKT tolerance.
         progress: Called with one line when the solve starts and when it ends.
 
