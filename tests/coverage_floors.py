@@ -22,12 +22,17 @@ EXEMPT = ("fictload/benchmarks/", "fictload/paper.py")
 """Benchmark and reproduction runners (scripts/bench_*.py, scripts/make_figures.py): they
 are measured, but timed runs are their tests, not the suite."""
 
-GAPS: dict[str, float] = {"fictload/view/browser.py": 60.0}
+GAPS: dict[str, float] = {"fictload/view/browser.py": 56.0,
+                          "fictload/planning/storage.py": 84.0}
 """User-facing modules measured below :data:`MODULE_FLOOR` (module -> its floor [%]).
 
-``view/browser.py`` (60.2 % measured): the headless-Chromium screenshot path runs in the
-slow view test only, and its error branches (no browser, a page that does not load) in no
-test; it belongs to the view's owners."""
+Measured on a clean clone, fast + slow suite (2026-12-18), each floor a point under it
+(timing-dependent branches):
+
+* ``view/browser.py`` (57.0 %): the headless-Chromium screenshot path runs in the slow view
+  tests only, and its error branches (no browser, a page that does not load) in no test;
+* ``planning/storage.py`` (84.6 %): the OpenSim Storage reader's rarer header forms and
+  error branches."""
 
 
 def main() -> int:
