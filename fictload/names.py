@@ -33,7 +33,8 @@ from pathlib import Path
 from .exceptions import MissingFileError, ModelError, did_you_mean
 
 __all__ = ["EXAMPLE_ROBOT_DATA", "MODELS_DIR", "TASKS_DIR", "bundled_models", "bundled_tasks",
-           "closest_file", "example_robots_dir", "resolve_model", "resolve_task"]
+           "closest_file", "example_robots_dir", "mesh_package_dirs", "resolve_model",
+           "resolve_task"]
 
 EXAMPLE_ROBOT_DATA = "example-robot-data:"
 """Prefix naming a file under example-robot-data's ``robots`` folder."""
@@ -70,6 +71,16 @@ def example_robots_dir() -> Path:
         if robots.is_dir():
             return robots
     raise FileNotFoundError("example-robot-data URDFs not found (pip install example-robot-data)")
+
+
+def mesh_package_dirs() -> tuple[str, ...]:
+    """Where example-robot-data's meshes live (its URDFs use ``package://`` paths); empty
+    when the package is absent (fictload's own URDFs have no meshes)."""
+    try:
+        robots = example_robots_dir()
+    except FileNotFoundError:
+        return ()
+    return (str(robots.parent.parent), str(robots.parent))
 
 
 def _tokens(stem: str) -> list[str]:

@@ -70,8 +70,8 @@ def export_osim(source: str | os.PathLike, output: str | os.PathLike, *, task: b
     import numpy as np
     import pinocchio as pin
 
+    from ..names import mesh_package_dirs
     from ..planning.recorded import read_loads
-    from ..view.scene import _package_dirs
 
     output = Path(output)
     if output.suffix.lower() != ".osim":
@@ -92,7 +92,7 @@ def export_osim(source: str | os.PathLike, output: str | os.PathLike, *, task: b
         check_writable(loads_path)
     base = path.parent if Path(path).suffix.lower() == ".urdf" else None
     export = write_osim(robot, output, source=str(path), actuators=actuators,
-                        package_dirs=_package_dirs(), base_dir=base)
+                        package_dirs=mesh_package_dirs(), base_dir=base)
     written = None
     if loads_path is not None:
         span = (0.0, duration if duration is not None else LOADS_SPAN)

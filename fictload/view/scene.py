@@ -23,6 +23,7 @@ import pinocchio as pin
 from ..exceptions import UsageError
 from ..mechanics.constraints import COMPONENT_INDEX
 from ..mechanics.loads import ExternalLoad
+from ..names import mesh_package_dirs
 
 FRAMES = 101
 """Animation frames of a scene built from a result (times evenly spaced)."""
@@ -188,18 +189,7 @@ def scene_from_result(result: Any, frames: int = FRAMES, title: str | None = Non
     return Scene(title=title or f"{robot.model.name}: {status}", urdf=robot.urdf,
                  times=times, q=q, gravity=np.asarray(robot.model.gravity.linear),
                  arrows=tuple(arrows), readouts=readouts, tip=tip, path=path,
-                 tolerance=tolerance, package_dirs=_package_dirs())
-
-
-def _package_dirs() -> tuple[str, ...]:
-    """Where example-robot-data's meshes live (its URDFs use ``package://`` paths)."""
-    try:
-        from ..robot.loading import example_robots_dir
-
-        robots = example_robots_dir()
-    except FileNotFoundError:  # only fictload's own URDFs, which have no meshes
-        return ()
-    return (str(robots.parent.parent), str(robots.parent))
+                 tolerance=tolerance, package_dirs=mesh_package_dirs())
 
 
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
@@ -274,4 +264,4 @@ def scene_from_outdir(outdir: str | Path, title: str | None = None) -> Scene:
     return Scene(title=title or f"{model.name}: {summary.get('status', 'result')}",
                  urdf=urdf, times=times, q=q, gravity=np.asarray(entry["gravity"]),
                  arrows=tuple(arrows), readouts=readouts, tip=tip, path=path,
-                 tolerance=entry.get("path_tolerance"), package_dirs=_package_dirs())
+                 tolerance=entry.get("path_tolerance"), package_dirs=mesh_package_dirs())
