@@ -434,9 +434,12 @@ body {{ margin: 0; font: 13px sans-serif; }}
 #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
 #fl-panel {{ position: absolute; left: 8px; bottom: 8px; background: rgba(255,255,255,0.88);
   padding: 6px 10px; border-radius: 4px; max-width: 46vw; }}
-#fl-panel table {{ border-collapse: collapse; }}
-#fl-panel td {{ padding: 0 6px; text-align: right; font-variant-numeric: tabular-nums;
-  white-space: nowrap; }}
+/* A readout item is a label over its value; items wrap inside the panel (a 6-component
+   joint is wider than the panel may be) and keep their width while the values change. */
+.fl-joint {{ margin: 2px 0; }}
+.fl-item {{ display: inline-block; min-width: 6.5em; margin-right: 6px; text-align: right;
+  vertical-align: top; font-variant-numeric: tabular-nums; white-space: nowrap; }}
+.fl-item small {{ display: block; color: #555; }}
 #fl-slider {{ width: 260px; vertical-align: middle; }}
 </style></head>
 <body>
@@ -493,13 +496,14 @@ for (const b of blobs) {{
     const k = frame(t);
     let rows = "";
     for (const [joint, r] of Object.entries(cfg.readouts)) {{
-      rows += "<tr><td style='text-align:left'><b>" + joint + "</b></td>";
+      rows += "<div class='fl-joint'><b>" + joint + "</b><br>";
       r.labels.forEach((label, i) => {{
-        rows += "<td>" + label + " " + r.values[k][i].toPrecision(4) + "</td>";
+        rows += "<span class='fl-item'><small>" + label + "</small>" +
+                r.values[k][i].toPrecision(4) + "</span>";
       }});
-      rows += "</tr>";
+      rows += "</div>";
     }}
-    document.getElementById("fl-values").innerHTML = rows ? "<table>" + rows + "</table>" : "";
+    document.getElementById("fl-values").innerHTML = rows;
   }}
   function seek(t) {{
     anim.pause();
