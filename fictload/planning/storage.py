@@ -67,17 +67,19 @@ def read_storage(path: str | Path) -> tuple[dict[str, str], list[str], np.ndarra
             header[key.strip().lower()] = value.strip()
         elif k == 0 and line.strip():
             header["name"] = line.strip()
-    body = [line for line in lines[end + 1:] if line.strip()]
+    # (line number, text) of the non-blank lines: an error names the line in the file.
+    body = [(number, line) for number, line in enumerate(lines[end + 1:], start=end + 2)
+            if line.strip()]
     if len(body) < 3:
         raise UsageError(f"{path}: needs a column header and at least two rows after "
                          "'endheader'")
-    labels = [label.strip() for label in body[0].split("\t")]
+    labels = [label.strip() for label in body[0][1].split("\t")]
     if len(labels) == 1:  # some writers separate by spaces
-        labels = body[0].split()
+        labels = body[0][1].split()
     if labels[0].lower() != "time":
         raise UsageError(f"{path}: the first column is '{labels[0]}', expected 'time'")
     rows = []
-    for number, line in enumerate(body[1:], start=end + 3):
+    for number, line in body[1:]:
         values = line.split()
         if len(values) != len(labels):
             raise UsageError(f"{path}: line {number} has {len(values)} values, the header "
