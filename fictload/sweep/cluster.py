@@ -20,6 +20,8 @@ WAIT_WORKERS = 60.0  # [s] default wait for a first worker (and after all are lo
 RETRIES = 2  # a case whose workers died (KilledWorker) is resubmitted this many times
 POLL = 0.25  # [s] between checks of the cluster while cases run
 EXTRA = "pip install 'fictload[sweep]'"
+PRELOAD = "fictload.sweep.preload"  # what a worker imports before its first case
+PLOTS = "fictload.planning.plots"  # and, for a sweep with figures, matplotlib
 _ADDRESS = re.compile(r"((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
 
 
@@ -115,26 +117,71 @@ def connect(scheduler: Any, timeout: float | None = None) -> Any:
                          f"{' '.join(str(exc).split())}") from None
 
 
-def local_cluster(workers: int) -> Any:
+def start_fork_server(plots: bool = False) -> bool:
+    """Start the fork server the local cluster's workers are forked from, importing
+    :mod:`fictload.sweep.preload` (and the figures' modules with ``plots``) in the
+    background while this process validates the cases.
+
+    A worker forked from it starts with fictload, Pinocchio, ProxSuite and Dask loaded:
+    the imports (about a second of CPU per worker) are paid once per sweep command, not
+    once per worker, and overlap the validation instead of following it. The server is
+    started with SIGINT ignored (when called from the main thread), which it and every
+    worker forked from it keep: Ctrl-C reaches the sweep command alone. Started once per
+    process (a second call finds it running); it exits with this process.
+
+    Returns:
+        Whether a fork server runs (no: a platform without ``forkserver``; the workers
+        are then spawned and import on their own).
+    """
+    import multiprocessing
+    import signal
+    import threading
+    from multiprocessing import forkserver
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["distributed", PRELOAD, *([PLOTS] if plots else [])])
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        forkserver.ensure_running()
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
+    return True
+
+
+def local_cluster(workers: int, fork_server: bool = False) -> Any:
     """A ``LocalCluster`` of ``workers`` long-lived processes of one thread each on
     127.0.0.1 (imports and setup are paid once per worker, not per case); the dashboard
     on a free port.
+
+    Args:
+        workers: Worker processes.
+        fork_server: Fork them from the server :func:`start_fork_server` started
+            (already importing fictload) instead of spawning fresh interpreters.
     """
     import logging
     import signal
     import threading
 
+    import dask
+
     distributed = import_distributed()
     # The worker processes inherit an ignored SIGINT: Ctrl-C (sent to the whole process
     # group) reaches this process alone, which writes the partial summary and then stops
-    # the workers, instead of workers dying mid-case with tracebacks.
+    # the workers, instead of workers dying mid-case with tracebacks. (Forked from the
+    # fork server, they inherit the server's ignored SIGINT instead.)
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    method = "forkserver" if fork_server else "spawn"
     try:
-        return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                        processes=True, host="127.0.0.1",
-                                        dashboard_address="127.0.0.1:0",
-                                        silence_logs=logging.CRITICAL)
+        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+            return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                            processes=True, host="127.0.0.1",
+                                            dashboard_address="127.0.0.1:0",
+                                            silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)

@@ -30,6 +30,7 @@ from .cluster import (
     local_cluster,
     quiet_dask_logs,
     run_on_dask,
+    start_fork_server,
     wait_for_workers,
 )
 from .grammar import SweepParameter, case_label, expand_cases, parse_sets
@@ -86,7 +87,9 @@ def run_case(index: int, mapping: Mapping[str, Any], model: tuple[str, bytes] | 
         The summary row: ``case``, ``status``, ``message``, ``cost``, ``iterations``,
         ``wall_time_s``, ``setup_time_s``, ``plan_s`` (the whole ``plan`` call [s]),
         ``peak_tau``, ``peak_force``, ``peak_moment`` (dicts by joint), ``margin``,
-        ``error``, ``elapsed_s``, ``worker`` (host:pid) and ``files`` (relative path ->
+        ``error``, ``elapsed_s``, ``started_at`` and ``ended_at`` (Unix times of the
+        call's start and end [s], for the sweep benchmark's start-up and tail times),
+        ``worker`` (host:pid) and ``files`` (relative path ->
         bytes: ``fictload plan``'s outputs, or ``error.txt``). Never raises for a
         failing plan: the exception becomes ``status = "error"``.
     """
@@ -94,6 +97,7 @@ def run_case(index: int, mapping: Mapping[str, Any], model: tuple[str, bytes] | 
 
     started = time.perf_counter()
     row = empty_row(index)
+    row["started_at"] = time.time()
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
     files: dict[str, bytes] = {}
     with tempfile.TemporaryDirectory(prefix=f"fictload-case-{index}-") as tmp:
@@ -139,6 +143,7 @@ def run_case(index: int, mapping: Mapping[str, Any], model: tuple[str, bytes] | 
             files = {"error.txt": traceback.format_exc().encode()}
     row["files"] = files
     row["elapsed_s"] = time.perf_counter() - started
+    row["ended_at"] = time.time()
     return row
 
 
@@ -269,6 +274,13 @@ def _read_models(tasks: Sequence[Any]) -> list[tuple[str, bytes]]:
     return out
 
 
+def _dask_installed() -> bool:
+    import importlib.util
+
+    # Not imported here: the fork server starts at once, importing it on its side.
+    return importlib.util.find_spec("distributed") is not None
+
+
 def _run_serially(jobs: Sequence[tuple[Any, ...]],
                   done: Callable[[int, dict[str, Any]], None]) -> None:
     for job in jobs:
@@ -347,6 +359,9 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         try:
             if client is not None:
                 say(f"sweep: {wait_for_workers(client, wait_workers)}")
+            # The local workers' fork server imports fictload while the cases are validated.
+            forked = (client is None and (workers or os.cpu_count() or 1) > 1
+                      and _dask_installed() and start_fork_server(plots))
             sweep = _prepare(task_path, sets, outdir, solver, plots, progress, combine,
                              check_first, force)
             if sweep.todo and client is None:
@@ -360,7 +375,7 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
                         count = 1
                 if count > 1:
                     say(f"sweep: starting {count} local worker processes")
-                    cluster = local_cluster(count)
+                    cluster = local_cluster(count, fork_server=forked)
                     client = connect(cluster)
                     say(f"sweep: {wait_for_workers(client, wait_workers)}")
             return _execute(sweep, client, wait_workers, say, started)
