@@ -28,9 +28,12 @@ relative to the original task file.
 
 **Running.** ``--workers 1`` runs the cases one by one in this process (no Dask
 needed); ``--workers N`` starts a Dask ``LocalCluster`` of N long-lived worker processes
-(one thread each, on 127.0.0.1), so imports and setup are paid once per worker; default
-``os.cpu_count()``. ``--scheduler tcp://host:port`` uses an existing Dask cluster. Both
-Dask modes need the ``sweep`` extra (``pip install 'fictload[sweep]'``).
+(one thread each, on 127.0.0.1), forked from a fork server that imports fictload
+(:mod:`fictload.sweep.preload`) while the cases are validated, so the imports are paid
+once per command; default ``os.cpu_count()``. ``--scheduler tcp://host:port`` uses an
+existing Dask cluster (its workers preferably started with ``--preload
+fictload.sweep.preload``). Both Dask modes need the ``sweep`` extra (``pip install
+'fictload[sweep]'``).
 
 **What travels.** Each case carries its task mapping and the model file's content to the
 worker, which plans it in a temporary folder of its own and returns the outputs
