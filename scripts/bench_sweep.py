@@ -4,8 +4,9 @@ fictload.benchmarks.sweep).
 
 Writes benchmarks/sweep.json and benchmarks/sweep.md.
 
-Run: ``.venv/bin/python scripts/bench_sweep.py`` (2 repeats, about 2.5 minutes on 2
-quiet cores) on a machine as quiet as you can get (the record states the load average).
+Run: ``.venv/bin/python scripts/bench_sweep.py`` (2 rounds within a 230 s budget,
+about 3.5 minutes on 2 quiet cores) on a machine as quiet as you can get (the record
+states the load average).
 """
 
 from fictload.benchmarks.sweep import main

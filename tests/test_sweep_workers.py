@@ -31,7 +31,10 @@ def probe() -> dict[str, object]:
     with open(f"/proc/{os.getpid()}/status") as status:
         ignored = next(int(line.split()[1], 16) for line in status
                        if line.startswith("SigIgn:"))
+    import dask
+
     return {"loaded": [m for m in (*LOADED, "matplotlib") if m in sys.modules],
+            "profiler": dask.config.get("distributed.worker.profile.enabled"),
             "sigint_ignored": bool(ignored >> (signal.SIGINT - 1) & 1), "pid": os.getpid()}
 
 
@@ -68,6 +71,7 @@ def test_local_workers_are_forked_with_fictload_loaded_and_ignore_sigint(
         # before any case ran: the fork server's imports, not the first case's
         assert worker["loaded"] == list(LOADED), worker  # and no matplotlib (no plots)
         assert worker["sigint_ignored"], worker  # Ctrl-C reaches the sweep command alone
+        assert worker["profiler"] is False  # no 10 ms stack sampling beside the cases
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")

@@ -22,6 +22,17 @@ POLL = 0.25  # [s] between checks of the cluster while cases run
 EXTRA = "pip install 'fictload[sweep]'"
 PRELOAD = "fictload.sweep.preload"  # what a worker imports before its first case
 PLOTS = "fictload.planning.plots"  # and, for a sweep with figures, matplotlib
+LOCAL_WORKER_CONFIG = {
+    # Dask's statistical profiler samples the running case's stack every 10 ms (for the
+    # dashboard's profile page) and its monitors poll psutil every 0.1 s and 0.5 s: on a
+    # 2-core machine, about a tenth of a core taken from the other worker's case (measured:
+    # worker process CPU over its planning thread's, 1 s plans: +0.15 s with them, +0.05 s
+    # without). The memory limits still hold, checked every second.
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+"""Dask settings of the local cluster's workers (an existing cluster keeps its own)."""
 _ADDRESS = re.compile(r"((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
 
 
@@ -155,7 +166,8 @@ def start_fork_server(plots: bool = False) -> bool:
 def local_cluster(workers: int, fork_server: bool = False) -> Any:
     """A ``LocalCluster`` of ``workers`` long-lived processes of one thread each on
     127.0.0.1 (imports and setup are paid once per worker, not per case); the dashboard
-    on a free port.
+    on a free port. The workers run with :data:`LOCAL_WORKER_CONFIG` (no profiler,
+    slower monitors).
 
     Args:
         workers: Worker processes.
@@ -175,9 +187,10 @@ def local_cluster(workers: int, fork_server: bool = False) -> Any:
     # fork server, they inherit the server's ignored SIGINT instead.)
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
-    method = "forkserver" if fork_server else "spawn"
+    config = {"distributed.worker.multiprocessing-method":
+              "forkserver" if fork_server else "spawn", **LOCAL_WORKER_CONFIG}
     try:
-        with dask.config.set({"distributed.worker.multiprocessing-method": method}):
+        with dask.config.set(config):  # the nannies pass it on to their workers
             return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                             processes=True, host="127.0.0.1",
                                             dashboard_address="127.0.0.1:0",
