@@ -277,7 +277,7 @@ def _read_models(tasks: Sequence[Any]) -> list[tuple[str, bytes]]:
 def _dask_installed() -> bool:
     import importlib.util
 
-    # Not imported here: the fork server starts at once, importing it on its side.
+    # Found, not imported: the fork server starts at once and imports it on its side.
     return importlib.util.find_spec("distributed") is not None
 
 
@@ -349,6 +349,10 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
                           ("--connect-timeout", connect_timeout)):
         if seconds is not None and not seconds > 0:
             raise SweepError(f"{name}: expected seconds > 0, got {seconds}")
+    # The local workers' fork server starts first: it imports Dask and fictload while
+    # this process does the same and validates the cases.
+    forked = (scheduler is None and (workers or os.cpu_count() or 1) > 1
+              and _dask_installed() and start_fork_server(plots))
     if (workers or 1) > 1 or scheduler is not None:
         import_distributed()
     # Dask's reconnect attempts and shutdown tracebacks would bury the one-line reports.
@@ -359,9 +363,6 @@ def run_sweep(task_path: str | Path, sets: Sequence[str | SweepParameter],
         try:
             if client is not None:
                 say(f"sweep: {wait_for_workers(client, wait_workers)}")
-            # The local workers' fork server imports fictload while the cases are validated.
-            forked = (client is None and (workers or os.cpu_count() or 1) > 1
-                      and _dask_installed() and start_fork_server(plots))
             sweep = _prepare(task_path, sets, outdir, solver, plots, progress, combine,
                              check_first, force)
             if sweep.todo and client is None:
