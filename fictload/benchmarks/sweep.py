@@ -102,21 +102,51 @@ def _sweep(task: str, sets: str, out: Path, extra: list[str]) -> dict[str, Any]:
     load = _load()
     began = time.time()
     started = time.perf_counter()
-    done = subprocess.run(argv, capture_output=True, text=True, timeout=1800,
-                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+    code, stderr, cpu = _run_measured(argv)
     elapsed = time.perf_counter() - started
     ended = began + elapsed
-    if done.returncode not in (0, 1):  # 1: some case not optimal, still a timed sweep
-        raise RuntimeError(f"{' '.join(argv)} exited {done.returncode}: {done.stderr}")
+    if code not in (0, 1):  # 1: some case not optimal, still a timed sweep
+        raise RuntimeError(f"{' '.join(argv)} exited {code}: {stderr}")
     rows = [json.loads(p.read_text())["row"] for p in sorted(out.glob("case_*/sweep_case.json"))]
     if len(rows) != CASES:
         raise RuntimeError(f"{out}: {len(rows)} finished cases, expected {CASES}")
-    return {"time_s": elapsed, "plan_s": [r["plan_s"] for r in rows],
+    return {"time_s": elapsed, "cpu_s": cpu, "plan_s": [r["plan_s"] for r in rows],
             "statuses": [r["status"] for r in rows],
             "startup_s": min(r["started_at"] for r in rows) - began,
             "tail_s": ended - max(r["ended_at"] for r in rows),
             "workers_used": len({r["worker"] for r in rows}), "load_before": load,
             "load_after": _load()}
+
+
+def _run_measured(argv: list[str], poll: float = 0.2) -> tuple[int, str, float]:
+    """Run ``argv``; its exit code, stderr, and the CPU time [s] of its process tree (the
+    command, the fork server, the workers; sampled every ``poll`` seconds, so a process
+    loses at most its last ``poll`` seconds: idle workers stopping at the end)."""
+    import psutil  # a dependency of Dask's distributed, which the sweeps need
+
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=err, text=True,
+                                env={**os.environ, "OMP_NUM_THREADS": "1"})
+        root = psutil.Process(proc.pid)
+        cpu: dict[int, float] = {}
+        deadline = time.monotonic() + 1800
+        while proc.poll() is None:
+            if time.monotonic() > deadline:
+                proc.kill()
+                raise RuntimeError(f"{' '.join(argv)}: no end within 1800 s")
+            try:
+                procs = [root, *root.children(recursive=True)]
+            except psutil.Error:  # the command just ended
+                procs = []
+            for each in procs:
+                try:
+                    times = each.cpu_times()
+                    cpu[each.pid] = times.user + times.system
+                except psutil.Error:
+                    pass
+            time.sleep(poll)
+        err.seek(0)
+        return proc.returncode, err.read(), sum(cpu.values())
 
 
 def _autogroup() -> bool | None:
@@ -130,7 +160,7 @@ def _autogroup() -> bool | None:
 def _summary(results: list[dict[str, Any]], workers: int) -> dict[str, Any]:
     best = min(results, key=lambda r: r["time_s"])
     plan = sum(best["plan_s"])
-    return {"workers": workers, "time_s": best["time_s"],
+    return {"workers": workers, "time_s": best["time_s"], "cpu_s": best.get("cpu_s"),
             "median_time_s": statistics.median(r["time_s"] for r in results),
             "cases_per_s": CASES / best["time_s"], "plan_sum_s": plan,
             "plan_median_s": statistics.median(best["plan_s"]),
@@ -199,15 +229,17 @@ def _table(data: dict[str, Any], name: str) -> list[str]:
              f"`fictload sweep {sweep['task']} --set {sweep['sets']} --no-plots`", "",
              "| configuration | workers | time [s] | cases/s | vs --workers 1 | sum of plan "
              "times [s] | median plan [s] | overhead per case [s] | wall overhead [s] | "
-             "start-up [s] | tail [s] | load at start |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "start-up [s] | tail [s] | CPU [s] | load at start |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for label, s in data["summary"][name].items():
         lines.append(
             f"| `--{label.replace('scheduler 2', 'scheduler')}` | {s['workers']} | "
             f"{s['time_s']:.1f} | {s['cases_per_s']:.3f} | {s['speedup']:.2f}x | "
             f"{s['plan_sum_s']:.1f} | {s['plan_median_s']:.2f} | "
             f"{s['overhead_per_case_s']:.2f} | {s['wall_overhead_s']:.1f} | "
-            f"{s['startup_s']:.1f} | {s['tail_s']:.1f} | {s['load_before']:.1f} |")
+            f"{s['startup_s']:.1f} | {s['tail_s']:.1f} | "
+            f"{'–' if s.get('cpu_s') is None else format(s['cpu_s'], '.1f')} | "
+            f"{s['load_before']:.1f} |")
     return lines
 
 
@@ -226,7 +258,10 @@ def markdown(data: dict[str, Any]) -> str:
              "(time x workers - sum of plan times) / cases, in worker-seconds; wall "
              "overhead = time - sum of plan times / workers; start-up = command start to "
              "the first case's start (interpreter, imports, validation, the local "
-             "cluster); tail = the last case's end to the command's exit.", ""]
+             "cluster); tail = the last case's end to the command's exit; CPU = the CPU "
+             "time of the command's process tree (the command, the fork server, the "
+             "workers; not the existing cluster's), which other jobs on the machine "
+             "change far less than the wall times.", ""]
     for name in data["sweeps"]:
         lines += [*_table(data, name), ""]
     target = data["target_sweep"]
