@@ -145,22 +145,33 @@ def start_fork_server(plots: bool = False) -> bool:
         are then spawned and import on their own).
     """
     import multiprocessing
-    import signal
-    import threading
     from multiprocessing import forkserver
 
     if "forkserver" not in multiprocessing.get_all_start_methods():
         return False
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(["distributed", PRELOAD, *([PLOTS] if plots else [])])
+    with _sigint_ignored():
+        forkserver.ensure_running()
+    return True
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in this process (from the main thread; elsewhere nothing changes)
+    while processes are started: they inherit the ignored signal, so Ctrl-C (sent to the
+    whole process group) reaches this process alone, which writes the partial summary
+    and then stops the workers, instead of workers dying mid-case with tracebacks."""
+    import signal
+    import threading
+
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
-        forkserver.ensure_running()
+        yield
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
-    return True
 
 
 def local_cluster(workers: int, fork_server: bool = False) -> Any:
@@ -175,29 +186,18 @@ def local_cluster(workers: int, fork_server: bool = False) -> Any:
             (already importing fictload) instead of spawning fresh interpreters.
     """
     import logging
-    import signal
-    import threading
 
     import dask
 
     distributed = import_distributed()
-    # The worker processes inherit an ignored SIGINT: Ctrl-C (sent to the whole process
-    # group) reaches this process alone, which writes the partial summary and then stops
-    # the workers, instead of workers dying mid-case with tracebacks. (Forked from the
-    # fork server, they inherit the server's ignored SIGINT instead.)
-    main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     config = {"distributed.worker.multiprocessing-method":
               "forkserver" if fork_server else "spawn", **LOCAL_WORKER_CONFIG}
-    try:
-        with dask.config.set(config):  # the nannies pass it on to their workers
-            return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                            processes=True, host="127.0.0.1",
-                                            dashboard_address="127.0.0.1:0",
-                                            silence_logs=logging.CRITICAL)
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+    # Spawned workers inherit the ignored SIGINT; forked ones, the fork server's.
+    with _sigint_ignored(), dask.config.set(config):  # the nannies pass config on
+        return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
+                                        processes=True, host="127.0.0.1",
+                                        dashboard_address="127.0.0.1:0",
+                                        silence_logs=logging.CRITICAL)
 
 
 @contextlib.contextmanager
