@@ -20,6 +20,19 @@ WAIT_WORKERS = 60.0  # [s] default wait for a first worker (and after all are lo
 RETRIES = 2  # a case whose workers died (KilledWorker) is resubmitted this many times
 POLL = 0.25  # [s] between checks of the cluster while cases run
 EXTRA = "pip install 'fictload[sweep]'"
+PRELOAD = "fictload.sweep.preload"  # what a worker imports before its first case
+PLOTS = "fictload.planning.plots"  # and, for a sweep with figures, matplotlib
+LOCAL_WORKER_CONFIG = {
+    # Dask's statistical profiler samples the running case's stack every 10 ms (for the
+    # dashboard's profile page) and its monitors poll psutil every 0.1 s and 0.5 s: on a
+    # 2-core machine, about a tenth of a core taken from the other worker's case (measured:
+    # worker process CPU over its planning thread's, 1 s plans: +0.15 s with them, +0.05 s
+    # without). The memory limits still hold, checked every second.
+    "distributed.worker.profile.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+}
+"""Dask settings of the local cluster's workers (an existing cluster keeps its own)."""
 _ADDRESS = re.compile(r"((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[^:/\[\]\s]+):(\d+)")
 
 
@@ -115,29 +128,76 @@ def connect(scheduler: Any, timeout: float | None = None) -> Any:
                          f"{' '.join(str(exc).split())}") from None
 
 
-def local_cluster(workers: int) -> Any:
-    """A ``LocalCluster`` of ``workers`` long-lived processes of one thread each on
-    127.0.0.1 (imports and setup are paid once per worker, not per case); the dashboard
-    on a free port.
+def start_fork_server(plots: bool = False) -> bool:
+    """Start the fork server the local cluster's workers are forked from, importing
+    :mod:`fictload.sweep.preload` (and the figures' modules with ``plots``) in the
+    background while this process validates the cases.
+
+    A worker forked from it starts with fictload, Pinocchio, ProxSuite and Dask loaded:
+    the imports (about a second of CPU per worker) are paid once per sweep command, not
+    once per worker, and overlap the validation instead of following it. The server is
+    started with SIGINT ignored (when called from the main thread), which it and every
+    worker forked from it keep: Ctrl-C reaches the sweep command alone. Started once per
+    process (a second call finds it running); it exits with this process.
+
+    Returns:
+        Whether a fork server runs (no: a platform without ``forkserver``; the workers
+        are then spawned and import on their own).
     """
-    import logging
+    import multiprocessing
+    from multiprocessing import forkserver
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["distributed", PRELOAD, *([PLOTS] if plots else [])])
+    with _sigint_ignored():
+        forkserver.ensure_running()
+    return True
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """SIGINT ignored in this process (from the main thread; elsewhere nothing changes)
+    while processes are started: they inherit the ignored signal, so Ctrl-C (sent to the
+    whole process group) reaches this process alone, which writes the partial summary
+    and then stops the workers, instead of workers dying mid-case with tracebacks."""
     import signal
     import threading
 
-    distributed = import_distributed()
-    # The worker processes inherit an ignored SIGINT: Ctrl-C (sent to the whole process
-    # group) reaches this process alone, which writes the partial summary and then stops
-    # the workers, instead of workers dying mid-case with tracebacks.
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
+        yield
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
+
+
+def local_cluster(workers: int, fork_server: bool = False) -> Any:
+    """A ``LocalCluster`` of ``workers`` long-lived processes of one thread each on
+    127.0.0.1 (imports and setup are paid once per worker, not per case); the dashboard
+    on a free port. The workers run with :data:`LOCAL_WORKER_CONFIG` (no profiler,
+    slower monitors).
+
+    Args:
+        workers: Worker processes.
+        fork_server: Fork them from the server :func:`start_fork_server` started
+            (already importing fictload) instead of spawning fresh interpreters.
+    """
+    import logging
+
+    import dask
+
+    distributed = import_distributed()
+    config = {"distributed.worker.multiprocessing-method":
+              "forkserver" if fork_server else "spawn", **LOCAL_WORKER_CONFIG}
+    # Spawned workers inherit the ignored SIGINT; forked ones, the fork server's.
+    with _sigint_ignored(), dask.config.set(config):  # the nannies pass config on
         return distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
                                         processes=True, host="127.0.0.1",
                                         dashboard_address="127.0.0.1:0",
                                         silence_logs=logging.CRITICAL)
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
 
 
 @contextlib.contextmanager
