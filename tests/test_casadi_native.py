@@ -100,7 +100,8 @@ joints:
 @pytest.mark.parametrize("frame", ["child", "parent"])
 def test_modified_dh_prismatic_local_load_and_both_frames(tmp_path, frame):
     """Modified DH with a prismatic joint, passive joint terms, a local load, a tool point
-    and orientation rows, and loads reported on either side of the joint."""
+    and orientation rows, torque-speed curves, and loads reported on either side of the
+    joint."""
     (tmp_path / "spatial3.yaml").write_text(MODIFIED)
     (tmp_path / "task.yaml").write_text(textwrap.dedent(f"""\
         model: spatial3.yaml
@@ -117,7 +118,7 @@ def test_modified_dh_prismatic_local_load_and_both_frames(tmp_path, frame):
           - {{link: tool, point: [0, 0, 0], force: [1, 2, -6], moment: [0, 0.3, 0], frame: world}}
         constraint_load_limits: {{j2: {{force: 80.0, moment: 20.0}}}}
         constraint_load_weight: {{j3: 0.5}}
-        torque_limits: model
+        torque_limits: {{curves: {{j1: {{stall: 250, speed: 4.0}}, j3: {{stall: 120, speed: 6.0}}}}}}
         """))
     ours, native = _pair(load_task(tmp_path / "task.yaml"))
     for x in _random_points(ours, 2, seed=7):
