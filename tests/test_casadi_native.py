@@ -14,11 +14,11 @@ import pytest
 
 pytest.importorskip("casadi")
 
-from fictload.benchmarks.casadi_native import CasadiTranscription  # noqa: E402
-from fictload.exceptions import ModelError, SolverError  # noqa: E402
-from fictload.planning.planner import effort_limits  # noqa: E402
-from fictload.planning.task import load_task, task_models  # noqa: E402
-from fictload.planning.transcription import Transcription  # noqa: E402
+from fictload.benchmarks.casadi_native import CasadiTranscription
+from fictload.exceptions import ModelError, SolverError
+from fictload.planning.planner import effort_limits
+from fictload.planning.task import load_task, task_models
+from fictload.planning.transcription import Transcription
 
 TASKS = "fictload/tasks/"
 
@@ -86,7 +86,8 @@ tool: [[1, 0, 0, 0], [0, 0, -1, 0], [0, 1, 0, 0.15], [0, 0, 0, 1]]
 joints:
   - {name: j1, type: revolute, theta: 0.2, d: 0.1, a: 0.0, alpha: 0.0, effort: 300,
      lower: -3.0, upper: 3.0,
-     mass: 4.0, com: [0.05, 0.1, 0.02], inertia: [[0.05, 0.001, 0], [0.001, 0.04, 0.002], [0, 0.002, 0.03]]}
+     mass: 4.0, com: [0.05, 0.1, 0.02],
+     inertia: [[0.05, 0.001, 0], [0.001, 0.04, 0.002], [0, 0.002, 0.03]]}
   - {name: j2, type: prismatic, theta: 0.0, d: 0.3, a: 0.4, alpha: 1.2, lower: -0.5, upper: 0.5,
      effort: 900, mass: 3.0, com: [0.1, -0.02, 0.05], inertia: {ixx: 0.02, iyy: 0.03, izz: 0.01},
      damping: 2.0, stiffness: 5.0, rest: 0.1}
@@ -111,17 +112,30 @@ def test_modified_dh_prismatic_local_load_and_both_frames(tmp_path, frame):
         spline: {{degree: 3, control_points: 9}}
         cost: energy
         end_effector: {{link: tool, point: [0.01, 0.02, 0.03]}}
-        path: {{type: line, from: [0.3, 0.2, 0.5], to: [0.1, 0.4, 0.6], timing: free, tolerance: 0.01}}
+        path: {{type: line, from: [0.3, 0.2, 0.5], to: [0.1, 0.4, 0.6], timing: free,
+                tolerance: 0.01}}
         orientation: {{axis: y, direction: [0, 0, 1], tolerance: 0.2}}
         loads:
-          - {{link: j3_link, point: [0.1, 0, 0.02], force: [3, -4, 5], moment: [0.2, 0, -0.1], frame: local}}
+          - {{link: j3_link, point: [0.1, 0, 0.02], force: [3, -4, 5], moment: [0.2, 0, -0.1],
+              frame: local}}
           - {{link: tool, point: [0, 0, 0], force: [1, 2, -6], moment: [0, 0.3, 0], frame: world}}
         constraint_load_limits: {{j2: {{force: 80.0, moment: 20.0}}}}
         constraint_load_weight: {{j3: 0.5}}
-        torque_limits: {{curves: {{j1: {{stall: 250, speed: 4.0}}, j3: {{stall: 120, speed: 6.0}}}}}}
+        torque_limits:
+          curves: {{j1: {{stall: 250, speed: 4.0}}, j3: {{stall: 120, speed: 6.0}}}}
         """))
     ours, native = _pair(load_task(tmp_path / "task.yaml"))
     for x in _random_points(ours, 2, seed=7):
+        _check_same(ours, native, x)
+
+
+def test_mapped_graph_equals_ours():
+    """The MX variant (the per-sample function mapped, not inlined) poses the same NLP."""
+    task = load_task(TASKS + "planar3r_pull_1N_fict_limit.yaml")
+    robot, _ = task_models(task)
+    ours = Transcription(task, robot, effort_limits(task, robot))
+    native = CasadiTranscription(ours, graph="MX")
+    for x in _random_points(ours, 2, seed=5):
         _check_same(ours, native, x)
 
 

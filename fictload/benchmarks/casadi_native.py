@@ -74,9 +74,11 @@ class NativeSolution:
         cost: The unscaled cost at x (CasADi's value) [N^2 m^2 s or J].
         wall_time: ``nlpsol`` call [s].
         cpu_time: Its CPU time [s].
-        build_time: Building the CasADi expressions and ``nlpsol`` (derivative code
-            included) [s].
+        build_time: Building this solver's ``nlpsol`` (CasADi generates the derivative
+            functions; once per Hessian choice and settings, reused by later solves) [s].
         message: IPOPT's return status.
+        lam_g: IPOPT's multipliers of the rows (equalities first), shape (m,).
+        lam_x: Its multipliers of the bounds, shape (n,).
     """
 
     x: np.ndarray
@@ -87,6 +89,8 @@ class NativeSolution:
     cpu_time: float
     build_time: float
     message: str
+    lam_g: np.ndarray
+    lam_x: np.ndarray
 
 
 def _rz(casadi, angle):
@@ -148,6 +152,9 @@ class CasadiTranscription:
     Args:
         transcription: Our transcription of the task (its constants are reused: basis
             matrices, weights, path and orientation rows' directions, row bounds).
+        graph: ``SX``: the whole NLP as one scalar expression graph (every sample's
+            RNEA inlined); ``MX``: the per-sample SX function mapped over the samples
+            (CasADi differentiates the map, not N copies).
 
     Raises:
         ModelError: The model has no DH table (a URDF model), or a load or the end
@@ -155,7 +162,7 @@ class CasadiTranscription:
         MissingExtraError: CasADi is not installed.
     """
 
-    def __init__(self, transcription: Transcription) -> None:
+    def __init__(self, transcription: Transcription, graph: str = "SX") -> None:
         casadi = self._ca = _casadi()
         tr = self.transcription = transcription
         task, robot = tr.task, tr.robot
@@ -167,7 +174,8 @@ class CasadiTranscription:
         self.chain = _Chain(robot.table.without_fictitious())
         self.n, self.nc, self.nf = tr.n, tr.nc, len(tr.real)
         self.samples = len(tr.times)
-        self.x = casadi.SX.sym("x", self.n)
+        self.graph = graph
+        self.x = getattr(casadi, graph).sym("x", self.n)
         # x is control-point-major; CasADi reshapes column-major.
         P = casadi.reshape(self.x, self.nf, self.nc).T
         dm = casadi.sparsify
@@ -184,6 +192,7 @@ class CasadiTranscription:
         lb, ub = tr.bounds()
         self.lbx = np.where(lb <= -BIG, -np.inf, lb)
         self.ubx = np.where(ub >= BIG, np.inf, ub)
+        self._solvers: dict[tuple, tuple[object, float]] = {}
 
     # ------------------------------------------------------------------ dynamics
 
@@ -303,7 +312,7 @@ class CasadiTranscription:
         task = tr.task
         w = ca.DM(tr.weights).T  # (1, N)
         tau = self._tau
-        cost = ca.SX(0.0)
+        cost = 0.0
         if task.cost == "energy":
             cost = cost + ca.sum2(w * ca.sum1(tau**2))
         else:
@@ -330,9 +339,9 @@ class CasadiTranscription:
         blocks = []
         for kind in tr.kinds:
             blocks.append(getattr(self, f"_{type(kind).__name__}")(kind))
-        inequalities = ca.vertcat(*blocks) if blocks else ca.SX.zeros(0)
+        inequalities = ca.vertcat(*blocks) if blocks else ca.DM.zeros(0)
         A, b = tr.linear_equalities()
-        equalities = ca.DM(A) @ self.x - ca.DM(b) if len(b) else ca.SX.zeros(0)
+        equalities = ca.DM(A) @ self.x - ca.DM(b) if len(b) else ca.DM.zeros(0)
         # Row bounds are constants: take ours (they are checked row for row in the tests).
         _, _, lower, upper = tr.inequalities(np.zeros(self.n)) if blocks else (0, 0, [], [])
         lower = np.where(np.asarray(lower) <= -BIG, -np.inf, lower)
@@ -385,6 +394,22 @@ class CasadiTranscription:
 
     # ------------------------------------------------------------------ evaluation, solve
 
+    def _nlpsol(self, hessian: str, max_iter: int, tolerance: float, feasibility: float):
+        """IPOPT on this NLP, the cost times a parameter (the scale), and its build time
+        [s]: CasADi generates the derivative functions here."""
+        ca = self._ca
+        started = time.perf_counter()
+        options = {"print_time": False, "ipopt": {
+            "max_iter": max_iter, "tol": tolerance, "constr_viol_tol": feasibility,
+            "print_level": 0, "sb": "yes"}}
+        if hessian == "bfgs":
+            options["ipopt"]["hessian_approximation"] = "limited-memory"
+        scale = getattr(ca, self.graph).sym("scale")
+        solver = ca.nlpsol("native", "ipopt", {"x": self.x, "p": scale,
+                                               "f": scale * self.cost_unscaled, "g": self.g},
+                           options)
+        return solver, time.perf_counter() - started
+
     def evaluate(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
         """Unscaled cost, constraint rows (equalities first), real torques (N, n_real)
         and fictitious rows' loads (N, n_fict) at x (n,)."""
@@ -410,23 +435,17 @@ class CasadiTranscription:
         if hessian not in ("exact", "bfgs"):
             raise SolverError(f"CasADi-native peer: hessian must be 'exact' or 'bfgs', "
                               f"got {hessian!r}")
-        ca, settings = self._ca, self.transcription.task.solver
-        started = time.perf_counter()
+        settings = self.transcription.task.solver
+        key = (hessian, int(max_iter or settings.max_iter),
+               float(tolerance or settings.tolerance),
+               float(feasibility or settings.feasibility))
+        if key not in self._solvers:
+            self._solvers[key] = self._nlpsol(*key)
+        solver, build = self._solvers[key]
         x0 = np.clip(np.asarray(x0, dtype=float), self.lbx, self.ubx)
         scale = 1.0 / max(self.evaluate(x0)[0], 1e-12)
-        options = {"print_time": False, "ipopt": {
-            "max_iter": int(max_iter or settings.max_iter),
-            "tol": float(tolerance or settings.tolerance),
-            "constr_viol_tol": float(feasibility or settings.feasibility),
-            "print_level": 0, "sb": "yes"}}
-        if hessian == "bfgs":
-            options["ipopt"]["hessian_approximation"] = "limited-memory"
-        solver = ca.nlpsol("native", "ipopt",
-                           {"x": self.x, "f": scale * self.cost_unscaled, "g": self.g},
-                           options)
-        build = time.perf_counter() - started
         start, cpu = time.perf_counter(), time.process_time()
-        raw = solver(x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
+        raw = solver(x0=x0, p=scale, lbx=self.lbx, ubx=self.ubx, lbg=self.lbg, ubg=self.ubg)
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         stats = solver.stats()
         reason = str(stats.get("return_status", "unknown"))
@@ -434,4 +453,6 @@ class CasadiTranscription:
         return NativeSolution(x=x, status=_STATUSES.get(reason, "error"),
                               iterations=int(stats.get("iter_count", 0)),
                               cost=self.evaluate(x)[0], wall_time=wall, cpu_time=cpu,
-                              build_time=build, message=reason)
+                              build_time=build, message=reason,
+                              lam_g=np.asarray(raw["lam_g"]).ravel(),
+                              lam_x=np.asarray(raw["lam_x"]).ravel())

@@ -6,7 +6,11 @@ interleaved, ``repeats`` times, and the record keeps the medians. IPOPT (CasADi'
 ``nlpsol`` on our callbacks, :mod:`fictload.solvers.ipopt`) runs twice: with the exact
 Lagrangian Hessian where the problem has one (energy costs) and with its limited-memory
 Hessian, and gets ``ipopt_max_iter`` iterations (the reference should converge).
-The ratio column is solve time over the faster IPOPT run that ended ``optimal``.
+The strongest peer, the same problem written natively in CasADi
+(:mod:`fictload.benchmarks.casadi_native`: a DH RNEA in SX, CasADi's exact derivatives),
+runs with IPOPT's exact Hessian and its L-BFGS Hessian from the same start, with the
+same iteration cap. The ratio columns are solve CPU time over that of the fastest IPOPT
+run (callback or native) and of the fastest native run that ended ``optimal``.
 
 The end-to-end part times ``fictload plan TASK --solver sqp -o DIR --no-plots`` as a
 process, split into imports (``python -X importtime``, every top-level import over the
@@ -34,13 +38,16 @@ import numpy as np
 
 from ..models.bundled import planar_chain
 from ..planning.guess import seed_guess
-from ..planning.planner import _solve, check_task, effort_limits
+from ..planning.nlp import to_nlp
+from ..planning.planner import _solve, check_task, effort_limits, measure_violations
 from ..planning.task import Task, load_task, task_models
 from ..planning.transcription import Transcription
 from ..robot.dh_io import save_table
 from ..robot.model import RobotModel
+from ..solvers.problem import Multipliers, evaluate, kkt_residual
 from ..solvers.threads import single_threaded
 from . import record
+from .casadi_native import CasadiTranscription, NativeSolution
 
 TASKS = Path(__file__).resolve().parents[1] / "tasks"
 
@@ -53,18 +60,23 @@ class Solver:
         label: Column label.
         name: ``sqp`` | ``slsqp`` | ``ipopt``.
         hessian: Task-level Hessian choice, or None for the task's own.
-        ipopt: Whether this is the peer (its iteration cap is raised).
+        ipopt: Whether this is an IPOPT peer (its iteration cap is raised).
+        native: Whether it solves the CasADi-native transcription
+            (:mod:`~fictload.benchmarks.casadi_native`) instead of ours.
     """
 
     label: str
     name: str
     hessian: str | None = None
     ipopt: bool = False
+    native: bool = False
 
 
 SOLVERS = (Solver("sqp", "sqp"), Solver("slsqp", "slsqp"),
            Solver("ipopt", "ipopt", ipopt=True),
-           Solver("ipopt L-BFGS", "ipopt", hessian="bfgs", ipopt=True))
+           Solver("ipopt L-BFGS", "ipopt", hessian="bfgs", ipopt=True),
+           Solver("casadi ipopt", "ipopt", ipopt=True, native=True),
+           Solver("casadi ipopt L-BFGS", "ipopt", hessian="bfgs", ipopt=True, native=True))
 
 #: (label, bundled task file) of the benchmark tasks; planar chains are added by length.
 PAPER_TASKS = (("3R 1 N", "planar3r_pull_1N.yaml"),
@@ -114,15 +126,27 @@ def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_it
     interleaved, ``repeats`` times."""
     if task.cost != "energy":
         # Without exact second derivatives "ipopt" already runs IPOPT's L-BFGS.
-        solvers = [s for s in solvers if not (s.ipopt and s.hessian == "bfgs")]
+        solvers = [s for s in solvers
+                   if not (s.ipopt and not s.native and s.hessian == "bfgs")]
     robot, effort, x0, guess_s = common_start(task)
     runs: dict[str, list[dict[str, Any]]] = {s.label: [] for s in solvers}
+    native, native_build_s = None, 0.0
+    if any(s.native for s in solvers):
+        started = time.perf_counter()
+        native = CasadiTranscription(Transcription(task, robot, effort))
+        native_build_s = time.perf_counter() - started
     for repeat in range(repeats):
         for solver in solvers:
             configured = _configured(task, solver, ipopt_max_iter)
             transcription = Transcription(configured, robot, effort)
-            solution, _, violations = _solve(transcription, x0, solver.name,
-                                             configured.solver, None)
+            build_s = None
+            if solver.native:
+                solution = _solve_native(native, x0, solver, transcription)
+                violations = measure_violations(transcription, solution.x)
+                build_s = native_build_s + solution.build_time
+            else:
+                solution, _, violations = _solve(transcription, x0, solver.name,
+                                                 configured.solver, None)
             worst = max(v["max"] for v in violations.values())
             status = solution.status
             if status == "optimal" and worst > 10 * task.solver.feasibility:
@@ -131,8 +155,10 @@ def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_it
             runs[solver.label].append({
                 "status": status, "iterations": solution.iterations, "cost": cost,
                 "solve_s": solution.wall_time, "solve_cpu_s": solution.cpu_time,
-                "setup_s": guess_s, "n": int(solution.x.size)})
-            progress(f"  {solver.label:13s} run {repeat + 1}/{repeats}: {status}, "
+                "setup_s": guess_s, "n": int(solution.x.size), "build_s": build_s,
+                "violation": worst, "message": solution.message,
+                "peer": "native" if solver.native else "callback" if solver.ipopt else None})
+            progress(f"  {solver.label:19s} run {repeat + 1}/{repeats}: {status}, "
                      f"{solution.iterations} it., cost {cost:.8g}, "
                      f"{solution.wall_time:.3f} s ({solution.cpu_time:.3f} s CPU)")
     out = {}
@@ -141,14 +167,48 @@ def solve_case(task: Task, solvers: Sequence[Solver], repeats: int, ipopt_max_it
         out[label] = {**last, "solve_s": statistics.median(e["solve_s"] for e in entries),
                       "solve_cpu_s": statistics.median(e["solve_cpu_s"] for e in entries),
                       "setup_s": statistics.median(e["setup_s"] for e in entries),
+                      "build_s": None if last["build_s"] is None
+                      else statistics.median(e["build_s"] for e in entries),
                       "solve_times_s": [e["solve_s"] for e in entries],
                       "repeatable": len({(e["status"], e["iterations"]) for e in entries}) == 1}
     # Ratios on CPU time: on a shared machine the wall clock also counts other processes.
-    peers = [e["solve_cpu_s"] for label, e in out.items()
-             if label.startswith("ipopt") and e["status"] == "optimal"]
+    optimal = [e for e in out.values() if e["status"] == "optimal"]
+    peers = [e["solve_cpu_s"] for e in optimal if e["peer"]]
+    natives = [e for e in optimal if e["peer"] == "native"]
+    fastest = min((e["solve_cpu_s"] for e in natives), default=None)
+    best = min((e["cost"] for e in natives), default=None)
     for entry in out.values():
         entry["ratio_to_ipopt"] = entry["solve_cpu_s"] / min(peers) if peers else None
+        entry["ratio_to_native"] = entry["solve_cpu_s"] / fastest if fastest else None
+        entry["cost_gap_to_native"] = (entry["cost"] - best) / abs(best) if best else None
     return out
+
+
+@single_threaded
+def _solve_native(native: CasadiTranscription, x0: np.ndarray, solver: Solver,
+                  transcription: Transcription) -> NativeSolution:
+    """IPOPT on the CasADi-native transcription with the task's (raised) settings.
+
+    ``optimal`` as for :func:`~fictload.solvers.ipopt.solve_ipopt`: IPOPT's success and
+    our KKT and feasibility test with its multipliers, on our transcription (same scaling).
+    """
+    settings = transcription.task.solver
+    result = native.solve(x0, hessian="bfgs" if solver.hessian == "bfgs" else "exact",
+                          max_iter=settings.max_iter, tolerance=settings.tolerance,
+                          feasibility=settings.feasibility)
+    with transcription.unit_cost_at(x0):
+        problem = to_nlp(transcription, restore=False)
+        ev = evaluate(problem, result.x)
+        n_eq = problem.n_eq
+        kkt = kkt_residual(problem, ev, Multipliers(result.lam_g[:n_eq], result.lam_g[n_eq:],
+                                                    result.lam_x))
+    if result.status == "optimal" and (ev.max_violation > settings.feasibility
+                                       or kkt > settings.tolerance):
+        return dataclasses.replace(
+            result, status="error",
+            message=f"{result.message}, but the KKT residual {kkt:.1e} / violation "
+                    f"{ev.max_violation:.1e} miss the tolerances")
+    return result
 
 
 def _import_seconds(stderr: str) -> float:
@@ -283,18 +343,28 @@ def markdown(data: dict[str, Any]) -> str:
              "Same transcription, start (the `relative` seed: load-aware inverse kinematics "
              "along the path) and cost scaling for every solver, one BLAS thread; *guess*: "
              "the time to build that start. "
-             "*vs IPOPT*: solve CPU time over that of the faster IPOPT run that ended "
-             "optimal (< 1: faster than IPOPT; CPU time because the machine is shared, and "
-             "every solver runs on one thread). IPOPT's iteration cap: "
-             f"{data['ipopt_max_iter']}; its time leaves out our sparsity-pattern detection.",
+             "*ipopt*: IPOPT on our transcription's callbacks; *casadi ipopt*: IPOPT on the "
+             "same problem written natively in CasADi (a DH RNEA in SX; CasADi's exact "
+             "Hessian, or IPOPT's L-BFGS), the strongest peer. "
+             "*vs IPOPT*: solve CPU time over that of the fastest IPOPT run (callback or "
+             "native) that ended optimal; *vs native*: over the fastest native one (< 1: "
+             "faster; CPU time because the machine is shared, and every solver runs on one "
+             "thread); *cost gap*: relative to the lowest cost of a native run that ended "
+             f"optimal. IPOPT's iteration cap: {data['ipopt_max_iter']}; the callback "
+             "runs' time leaves out our sparsity-pattern detection, the native runs' leaves "
+             "out *build*: CasADi's expressions and `nlpsol` with its derivative code.",
              "",
-             "| task | n | solver | status | iterations | cost | solve [s] | solve CPU [s] | "
-             "vs IPOPT | guess [s] |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "| task | n | solver | status | iterations | cost | cost gap | solve [s] | "
+             "solve CPU [s] | vs IPOPT | vs native | guess [s] | build [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for task, solvers in data["cases"].items():
         for label, e in solvers.items():
             lines.append(f"| {task} | {e['n']} | {label} | {e['status']} | {e['iterations']} "
-                         f"| {e['cost']:.8g} | {e['solve_s']:.3f} | {e['solve_cpu_s']:.3f} | "
-                         f"{_number(e['ratio_to_ipopt'], '.2f')} | {e['setup_s']:.2f} |")
+                         f"| {e['cost']:.8g} | {_number(e.get('cost_gap_to_native'), '.1e')} "
+                         f"| {e['solve_s']:.3f} | {e['solve_cpu_s']:.3f} | "
+                         f"{_number(e['ratio_to_ipopt'], '.2f')} | "
+                         f"{_number(e.get('ratio_to_native'), '.2f')} | {e['setup_s']:.2f} | "
+                         f"{_number(e.get('build_s'), '.2f')} |")
     if data["end_to_end"]:
         lines += ["", "## End to end: `fictload plan TASK --solver sqp -o DIR --no-plots`", "",
                   "Wall time of the process (median of runs); imports from one run under "
