@@ -40,16 +40,7 @@ from ..planning.constraint_kinds import BIG
 from ..planning.transcription import Transcription
 from ..robot.dh import DHTable, row_transform
 from ..robot.fictitious import reporting_offset
-
-#: IPOPT return statuses and what they mean here (others: "error"), as in solve_ipopt.
-_STATUSES = {
-    "Solve_Succeeded": "optimal",
-    "Solved_To_Acceptable_Level": "optimal",
-    "Infeasible_Problem_Detected": "infeasible",
-    "Maximum_Iterations_Exceeded": "iteration_limit",
-    "Maximum_CpuTime_Exceeded": "iteration_limit",
-    "Maximum_WallTime_Exceeded": "iteration_limit",
-}
+from ..solvers.ipopt import _STATUSES  # IPOPT's return statuses, read as solve_ipopt does
 
 _COMPONENT = {"fx": (0, 0), "fy": (0, 1), "fz": (0, 2), "mx": (1, 0), "my": (1, 1),
               "mz": (1, 2)}
