@@ -27,7 +27,8 @@ def test_planner_markdown_shows_ratios_to_ipopt_and_the_end_to_end_split():
                                       "rest_s": 0.3}},
             "under_load": {}}
     text = planner.markdown(data)
-    assert "| 3R 1 N | 39 | sqp | optimal | 13 | 2 | 0.200 | 0.100 | 0.50 | 0.50 |" in text
+    assert "| 3R 1 N | 39 | sqp | optimal | 13 | 2 | – | 0.200 | 0.100 | 0.50 | – | 0.50 | – |" \
+        in text
     assert "| 3R 1 N | optimal | 3.00 | 1.00 | 1.50 | 0.20 | 0.10 | 0.30 |" in text
 
 

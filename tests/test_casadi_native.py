@@ -160,6 +160,25 @@ def test_small_solve_reaches_our_optimum():
         native.solve(x0, hessian="newton")
 
 
+def test_benchmark_case_has_native_rows_with_ratios_and_cost_gaps():
+    """The planner benchmark runs both native variants beside ours from the same start."""
+    from fictload.benchmarks import planner
+
+    task = load_task(TASKS + "planar3r_pull_10kN_j1_8700.yaml")
+    chosen = [planner.SOLVERS[0], *(s for s in planner.SOLVERS if s.native)]
+    out = planner.solve_case(task, chosen, 1, 500, progress=lambda _: None)
+    assert set(out) == {"sqp", "casadi ipopt", "casadi ipopt L-BFGS"}
+    natives = [out[label] for label in ("casadi ipopt", "casadi ipopt L-BFGS")]
+    assert all(e["status"] == "optimal" and e["build_s"] > 0 for e in natives)
+    assert min(e["ratio_to_native"] for e in natives) == 1.0
+    assert min(e["cost_gap_to_native"] for e in natives) == 0.0
+    assert abs(out["sqp"]["cost_gap_to_native"]) < 1e-5
+    assert "| casadi ipopt |" in planner.markdown({**planner.record.header(),
+                                                   "ipopt_max_iter": 500,
+                                                   "cases": {"3R": out}, "end_to_end": {},
+                                                   "under_load": {}})
+
+
 def test_urdf_model_is_refused():
     task = load_task(TASKS + "human_urdf_lever_pull.yaml")
     robot, _ = task_models(task)
