@@ -385,14 +385,15 @@ class CasadiTranscription:
 
     # ------------------------------------------------------------------ evaluation, solve
 
-    def _nlpsol(self, hessian: str, max_iter: int, tolerance: float, feasibility: float):
+    def _nlpsol(self, hessian: str, max_iter: int, tolerance: float, feasibility: float,
+                scaling: str):
         """IPOPT on this NLP, the cost times a parameter (the scale), and its build time
         [s]: CasADi generates the derivative functions here."""
         ca = self._ca
         started = time.perf_counter()
         options = {"print_time": False, "ipopt": {
             "max_iter": max_iter, "tol": tolerance, "constr_viol_tol": feasibility,
-            "print_level": 0, "sb": "yes"}}
+            "nlp_scaling_method": scaling, "print_level": 0, "sb": "yes"}}
         if hessian == "bfgs":
             options["ipopt"]["hessian_approximation"] = "limited-memory"
         scale = getattr(ca, self.graph).sym("scale")
@@ -409,8 +410,8 @@ class CasadiTranscription:
                 np.asarray(fict).T.reshape(self.samples, -1))
 
     def solve(self, x0: np.ndarray, hessian: str = "exact", max_iter: int | None = None,
-              tolerance: float | None = None, feasibility: float | None = None
-              ) -> NativeSolution:
+              tolerance: float | None = None, feasibility: float | None = None,
+              scaling: str = "none") -> NativeSolution:
         """IPOPT on this NLP from x0 (clipped into the bounds), the cost scaled to 1 there.
 
         Args:
@@ -419,6 +420,10 @@ class CasadiTranscription:
                 limited-memory quasi-Newton).
             max_iter, tolerance, feasibility: IPOPT's ``max_iter``, ``tol`` and
                 ``constr_viol_tol``; default the task's.
+            scaling: IPOPT's ``nlp_scaling_method``. ``none`` by default: our rows are
+                already scaled to O(1), and with IPOPT's ``gradient-based`` scaling the
+                path rows (gradients ~1e4 on long chains) are shrunk so much that IPOPT
+                reports success 3e-5 outside the path tube (planar 10R, human, L-BFGS).
 
         Raises:
             SolverError: An unknown ``hessian``.
@@ -429,7 +434,7 @@ class CasadiTranscription:
         settings = self.transcription.task.solver
         key = (hessian, int(max_iter or settings.max_iter),
                float(tolerance or settings.tolerance),
-               float(feasibility or settings.feasibility))
+               float(feasibility or settings.feasibility), scaling)
         if key not in self._solvers:
             self._solvers[key] = self._nlpsol(*key)
         solver, build = self._solvers[key]
