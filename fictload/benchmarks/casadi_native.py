@@ -411,19 +411,22 @@ class CasadiTranscription:
 
     def solve(self, x0: np.ndarray, hessian: str = "exact", max_iter: int | None = None,
               tolerance: float | None = None, feasibility: float | None = None,
-              scaling: str = "none") -> NativeSolution:
+              scaling: str = "gradient-based") -> NativeSolution:
         """IPOPT on this NLP from x0 (clipped into the bounds), the cost scaled to 1 there.
 
         Args:
-            x0: Start, shape (n,).
+            x0: Start, shape (n,) (clipped into the bounds).
             hessian: ``exact`` (CasADi's Lagrangian Hessian) or ``bfgs`` (IPOPT's
                 limited-memory quasi-Newton).
             max_iter, tolerance, feasibility: IPOPT's ``max_iter``, ``tol`` and
                 ``constr_viol_tol``; default the task's.
-            scaling: IPOPT's ``nlp_scaling_method``. ``none`` by default: our rows are
-                already scaled to O(1), and with IPOPT's ``gradient-based`` scaling the
-                path rows (gradients ~1e4 on long chains) are shrunk so much that IPOPT
-                reports success 3e-5 outside the path tube (planar 10R, human, L-BFGS).
+            scaling: IPOPT's ``nlp_scaling_method`` (its default, as for
+                :func:`~fictload.solvers.ipopt.solve_ipopt`).
+
+        The solution is IPOPT's x as it returns it, not clipped into the bounds: IPOPT
+        relaxes them by ~1e-8 (``bound_relax_factor``), and clipping a control point of
+        a long chain by 3e-8 moves its tip out of the path tube (3e-5 of the tube's
+        half-width on the planar 10R); the verdict checks the bounds like every row.
 
         Raises:
             SolverError: An unknown ``hessian``.
@@ -445,7 +448,7 @@ class CasadiTranscription:
         wall, cpu = time.perf_counter() - start, time.process_time() - cpu
         stats = solver.stats()
         reason = str(stats.get("return_status", "unknown"))
-        x = np.clip(np.asarray(raw["x"]).ravel(), self.lbx, self.ubx)
+        x = np.asarray(raw["x"]).ravel()
         return NativeSolution(x=x, status=_STATUSES.get(reason, "error"),
                               iterations=int(stats.get("iter_count", 0)),
                               cost=self.evaluate(x)[0], wall_time=wall, cpu_time=cpu,
