@@ -76,13 +76,11 @@ def test_non_finite_start_is_refused(x0):
         solve_sqp(NLPProblem(n=2, objective=bowl), x0)
 
 
-@pytest.mark.xfail(strict=True, reason="verdict bug: a step that stops moving at a feasible "
-                   "point is called optimal without the KKT test (measured: KKT residual "
-                   "1.0 after 12 iterations on a wrong-sign gradient)")
 def test_a_stalled_step_at_a_feasible_point_is_not_called_optimal_without_kkt():
     wrong_sign = NLPProblem(n=2, objective=lambda x: (float(x @ x), -2.0 * x))
     result = solve_sqp(wrong_sign, X0.copy())
     assert result.status != "optimal" or result.kkt_residual <= 1e-6, result.message
+    assert result.status == "error" and "not a KKT point" in result.message
 
 
 # ------------------------------------------------------------------ SLSQP's verdicts

@@ -601,8 +601,13 @@ class _SQPSolver:
                     "constraints cannot be satisfied: x is a stationary point of the "
                     "constraint violation")
             elif p_norm <= opts.step_tol * (1.0 + float(np.max(np.abs(ev.x)))):
+                # A vanishing step is no optimality proof: only the KKT test is (a wrong
+                # gradient or a degenerate QP stalls the steps anywhere). KKT held, the
+                # first test above would have said "optimal".
                 if ev.max_violation <= opts.feasibility:
-                    status, message = "optimal", "step below tolerance at a feasible point"
+                    status, message = "error", (
+                        f"step below tolerance at a feasible point that is not a KKT point "
+                        f"(kkt residual {kkt:.1e} > {opts.tolerance:.0e})")
                 else:
                     status, message = "error", "step below tolerance at an infeasible point"
             elif k == opts.max_iter:
