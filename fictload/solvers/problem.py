@@ -223,6 +223,10 @@ class SQPOptions:
             :mod:`fictload.solvers.qp`) instead of all rows.
         qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
             only (:class:`fictload.solvers.qp.DenseQP`).
+        qp_row_scaling: Hand the step QPs to ProxSuite with every constraint row divided
+            by its norm (at least 1), the solution polished on its active set
+            (:class:`fictload.solvers.qp.DenseQP`); the elastic and feasibility QPs are
+            scaled by the SQP itself.
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (much tighter and the dual
             residual of ill-conditioned planning QPs stalls above it).
         verbose: Print one progress line per iteration.
@@ -255,6 +259,7 @@ class SQPOptions:
     qp_tol: float = 1e-8
     qp_screening: bool = True
     qp_working_radius: float = 0.1
+    qp_row_scaling: bool = True
     verbose: bool = False
     callback: Callable[[IterationInfo], None] | None = None
 

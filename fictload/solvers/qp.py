@@ -46,7 +46,7 @@ import types
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import LinAlgError, cho_factor, cho_solve, solve_triangular
+from scipy.linalg import LinAlgError, cho_factor, cho_solve, qr, solve_triangular
 
 from ..exceptions import SolverError
 
@@ -227,8 +227,9 @@ class DenseQP:
     def __init__(self, n: int, n_eq: int, n_in: int, *, tol: float = 1e-8,
                  max_iter: int = 200, max_iter_in: int = 50,
                  detect_infeasibility: bool = True, screening: bool = True,
-                 max_radius: float = np.inf):
+                 max_radius: float = np.inf, row_scaling: bool = False):
         self.n, self.n_eq, self.n_in = n, n_eq, n_in
+        self.row_scaling = row_scaling
         self.tol = tol
         self.max_iter, self.max_iter_in = max_iter, max_iter_in
         self.detect_infeasibility = detect_infeasibility
@@ -274,7 +275,7 @@ class DenseQP:
         return np.flatnonzero((distance <= radius) | (self._z != 0.0))
 
     def _predicted(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
-                   G: np.ndarray, lo: np.ndarray, up: np.ndarray
+                   G: np.ndarray, lo: np.ndarray, up: np.ndarray, independent: bool = False
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
         """The QP's solution ``(x, y, z)`` if the rows active at the last solve (on the
         sides their multipliers point at) are its active set, else None.
@@ -284,12 +285,29 @@ class DenseQP:
         left-out row and its multipliers have the right signs, and then it *is* the QP's
         solution. SQP steps near convergence and second-order corrections (same matrices,
         shifted constants) keep their active set.
+
+        ``independent``: keep only a basis of the active rows (pivoted QR, largest
+        multipliers first), the others' multipliers set to 0: planning QPs have nearly
+        duplicate active rows (36 active of rank 22 on a 5-joint zoo arm), on which the
+        full system is singular; the dropped rows must still hold within the tolerance.
         """
         if self._y is None:
             return None
         z = self._z
         # ProxSuite leaves multipliers of ~1e-30 on inactive rows.
         active = np.flatnonzero(np.abs(z) > 1e-14 * max(1.0, float(np.max(np.abs(z)))))
+        upper = z[active] > 0.0
+        if independent and len(active):
+            rows = G[active] / np.maximum(np.linalg.norm(G[active], axis=1), 1e-300)[:, None]
+            weights = np.abs(z[active]) / float(np.max(np.abs(z[active])))
+            _, R, pivots = qr(np.hstack([A.T * 1e6, (rows * weights[:, None]).T]),
+                              mode="economic", pivoting=True)
+            diagonal = np.abs(np.diag(R))
+            rank = int(np.sum(diagonal > 1e-9 * max(float(diagonal[0]), 1e-300)))
+            chosen = np.sort(pivots[:rank])
+            if np.any(chosen[: self.n_eq] != np.arange(self.n_eq)):
+                return None  # the equalities themselves are dependent
+            active = active[chosen[self.n_eq:] - self.n_eq]
         upper = z[active] > 0.0
         side = np.where(upper, up[active], lo[active])
         if np.any(np.abs(side) >= BIG):
@@ -375,7 +393,8 @@ class DenseQP:
             self._reduced = DenseQP(count, 0, self.n_in, tol=self.tol, max_iter=self.max_iter,
                                     max_iter_in=self.max_iter_in,
                                     detect_infeasibility=self.detect_infeasibility,
-                                    screening=self.screening, max_radius=self.max_radius)
+                                    screening=self.screening, max_radius=self.max_radius,
+                                    row_scaling=self.row_scaling)
         # A group's bound is its tightest member's; that member gets the multiplier.
         low, high = np.clip(lb, -BIG, BIG) - d, np.clip(ub, -BIG, BIG) - d
         lb_u, ub_u = np.full(count, -BIG), np.full(count, BIG)
@@ -399,10 +418,27 @@ class DenseQP:
     def _solve_rows(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
                     C: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
                     ub: np.ndarray) -> QPSolution:
-        """:meth:`solve` with every row handed to ProxSuite (on a working set)."""
+        """:meth:`solve` with every row handed to ProxSuite (on a working set).
+
+        With ``row_scaling`` ProxSuite sees every row of ``A`` and ``C`` divided by its
+        norm (at least 1); the multipliers are scaled back, and the memory is kept in the
+        caller's units. Its tolerance then holds on the scaled rows (a row of norm 5e3 is
+        met to 5e-5 only), so a scaled solution is polished: its active set is solved
+        exactly (:meth:`_predicted`), and when that passes every test it is the answer.
+        """
         G = np.vstack([C, self._identity])
         lo = np.clip(np.concatenate([lower, lb]), -BIG, BIG)
         up = np.clip(np.concatenate([upper, ub]), -BIG, BIG)
+        r = np.ones(len(G))
+        r_eq = np.ones(self.n_eq)
+        if self.row_scaling:
+            r[: self.n_in] = np.maximum(np.linalg.norm(C, axis=1), 1.0)
+            r_eq = np.maximum(np.linalg.norm(A, axis=1), 1.0)
+        scaled = bool(np.any(r > 1.0) or np.any(r_eq > 1.0))
+        G_s = G / r[:, None]
+        lo_s = np.where(lo <= -BIG, -BIG, lo / r)
+        up_s = np.where(up >= BIG, BIG, up / r)
+        A_s, b_s = A / r_eq[:, None], b / r_eq
         work = self._working_set(G, lo, up)
         x = np.zeros(self.n)
         y = self._y if self._y is not None else np.zeros(self.n_eq)
@@ -412,13 +448,13 @@ class DenseQP:
             x, y, z = predicted
         iterations = 0
         while True:
-            rows, low, high = G[work], lo[work], up[work]
+            rows, low, high = G_s[work], lo_s[work], up_s[work]
             qp = self._new_qp(len(work))
-            qp.init(H, g, A, b, rows, low, high)
+            qp.init(H, g, A_s, b_s, rows, low, high)
             warm = self._y is not None
             if warm:
                 qp.settings.initial_guess = self._proxqp.InitialGuess.WARM_START
-                qp.solve(x, y, z[work])
+                qp.solve(x, y * r_eq, z[work] * r[work])
                 iterations += int(qp.results.info.iter)
             certified = warm and qp.results.info.status == self._proxqp.PROXQP_PRIMAL_INFEASIBLE
             # A warm infeasibility certificate stands (the SQP double-checks infeasible
@@ -436,23 +472,29 @@ class DenseQP:
                 iterations += int(qp.results.info.iter)
             results = qp.results
             solved = results.info.status == self._proxqp.PROXQP_SOLVED
-            x, y = np.array(results.x), np.array(results.y)
+            x, y = np.array(results.x), np.array(results.y) / r_eq
             z = np.zeros(self.n_in + self.n)
-            z[work] = results.z
+            z[work] = np.asarray(results.z) / r[work]
             if not solved:
                 break
             if not (np.all(np.isfinite(x)) and np.all(np.isfinite(results.z))):
                 raise SolverError(f"ProxSuite reported {results.info.status} with a "
                                   f"non-finite solution ({self.n} variables, {len(work)} "
                                   "rows): a breakdown of the QP solver, not of the problem")
-            values = G @ x
-            violated = np.flatnonzero(np.maximum(lo - values, values - up) > 10.0 * self.tol)
+            values = G_s @ x
+            violated = np.flatnonzero(np.maximum(lo_s - values, values - up_s)
+                                      > 10.0 * self.tol)
             violated = np.setdiff1d(violated, work, assume_unique=True)
             if violated.size == 0:
                 break
             work = np.union1d(work, violated)
         if solved:
             self._y, self._z = y, z
+            if scaled:
+                polished = self._predicted(H, g, A, b, G, lo, up, independent=True)
+                if polished is not None:
+                    x, y, z = polished
+                    self._y, self._z = y, z
             self._step = float(np.linalg.norm(x))
         else:
             self._y, self._z, self._step = None, np.zeros(self.n_in + self.n), np.inf

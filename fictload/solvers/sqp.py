@@ -161,7 +161,8 @@ class _SQPSolver:
                                      max_iter_in=opts.qp_max_inner_iter,
                                      detect_infeasibility=detect_infeasibility,
                                      screening=opts.qp_screening,
-                                     max_radius=opts.qp_working_radius)
+                                     max_radius=opts.qp_working_radius,
+                                     row_scaling=opts.qp_row_scaling and role == "step")
         return self._qps[key]
 
     def _counted(self, sol: QPSolution) -> QPSolution:
