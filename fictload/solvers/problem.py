@@ -219,6 +219,12 @@ class SQPOptions:
         qp_max_iter: Cap on ProxSuite's outer iterations per QP solve.
         qp_max_inner_iter: Cap on ProxSuite's inner iterations per outer iteration (too
             low a cap keeps ProxSuite from certifying infeasible QPs).
+        qp_step_max_iter: Cap on ProxSuite's outer iterations per step QP (the regular QP
+            and its second-order corrections): a step QP that ProxSuite cannot solve
+            within ``qp_step_max_iter * qp_step_max_inner_iter`` iterations is treated as
+            unsolved (elastic mode takes over); infeasible linearisations otherwise ran
+            to 8,000-14,000 iterations without a certificate (zoo z30, z27).
+        qp_step_max_inner_iter: Cap on the inner iterations per outer one of a step QP.
         qp_screening: Solve each QP on a working set of rows (exact; see
             :mod:`fictload.solvers.qp`) instead of all rows.
         qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
@@ -257,6 +263,8 @@ class SQPOptions:
     qp_max_iter: int = 200
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
+    qp_step_max_iter: int = 25
+    qp_step_max_inner_iter: int = 20
     qp_screening: bool = True
     qp_working_radius: float = 0.1
     qp_row_scaling: bool = True
@@ -267,7 +275,8 @@ class SQPOptions:
         if self.hessian not in ("bfgs", "gauss_newton"):
             raise ValueError(f"hessian must be 'bfgs' or 'gauss_newton', got {self.hessian!r}")
         if (self.max_iter < 0 or self.max_line_search < 1 or self.qp_max_iter < 1
-                or self.qp_max_inner_iter < 1):
+                or self.qp_max_inner_iter < 1 or self.qp_step_max_iter < 1
+                or self.qp_step_max_inner_iter < 1):
             raise ValueError("max_iter must be >= 0; max_line_search and the qp caps >= 1")
         if not (0.0 < self.newton_floor_decay <= 1.0 and self.newton_floor_min > 0.0):
             raise ValueError("need 0 < newton_floor_decay <= 1 and newton_floor_min > 0")

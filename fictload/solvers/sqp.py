@@ -157,8 +157,13 @@ class _SQPSolver:
         key = (role, detect_infeasibility)
         if key not in self._qps:
             opts = self.options
-            self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol, max_iter=opts.qp_max_iter,
-                                     max_iter_in=opts.qp_max_inner_iter,
+            step = role == "step"
+            self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol,
+                                     max_iter=min(opts.qp_max_iter, opts.qp_step_max_iter)
+                                     if step else opts.qp_max_iter,
+                                     max_iter_in=min(opts.qp_max_inner_iter,
+                                                     opts.qp_step_max_inner_iter)
+                                     if step else opts.qp_max_inner_iter,
                                      detect_infeasibility=detect_infeasibility,
                                      screening=opts.qp_screening,
                                      max_radius=opts.qp_working_radius,
