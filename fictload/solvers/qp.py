@@ -246,6 +246,12 @@ class DenseQP:
         self._z = np.zeros(n_in + n)
         self._step = np.inf
 
+    def forget(self) -> None:
+        """Drop the warm-start memory: the next solve starts cold."""
+        self._y, self._z, self._step = None, np.zeros(self.n_in + self.n), np.inf
+        if self._reduced is not None:
+            self._reduced.forget()
+
     def _new_qp(self, rows: int):
         qp = self._proxqp.dense.QP(self.n, self.n_eq, rows)
         settings = qp.settings

@@ -230,8 +230,13 @@ class _SQPSolver:
         lb_w = np.append(pb.lb - ev.x, 0.0)
         ub_w = np.append(pb.ub - ev.x, _BIG)
         # Feasible by construction: never let ProxSuite claim otherwise.
-        sol = self._counted(self._qp(role, n + 1, 0, 2 * (me + mi),
-                                     detect_infeasibility=False).solve(
+        qp = self._qp(role, n + 1, 0, 2 * (me + mi), detect_infeasibility=False)
+        if role == "elastic":
+            # Cold: the previous elastic QP had another penalty (or another x), and warm
+            # from it one took 4,667 ProxSuite iterations to the cap where a cold start
+            # took 39 (zoo z09).
+            qp.forget()
+        sol = self._counted(qp.solve(
             H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
             np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w))
         rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:]) / norms
