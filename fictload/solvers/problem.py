@@ -229,8 +229,9 @@ class SQPOptions:
             :mod:`fictload.solvers.qp`) instead of all rows.
         qp_working_radius: Cap on the working set's radius [units of x]; a speed knob
             only (:class:`fictload.solvers.qp.DenseQP`).
-        qp_row_scaling: Hand the step QPs to ProxSuite with every constraint row divided
-            by its norm (at least 1), the solution polished on its active set
+        qp_row_scaling: A step QP that ProxSuite fails to solve as it is (not certified
+            infeasible) is repeated with every constraint row divided by its norm (at
+            least 1), the solution polished on its active set
             (:class:`fictload.solvers.qp.DenseQP`); the elastic and feasibility QPs are
             scaled by the SQP itself.
         qp_tol: ProxSuite absolute tolerance ``eps_abs`` (much tighter and the dual

@@ -40,6 +40,7 @@ Multiplier sign convention (ProxSuite's)::
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import sys
 import types
@@ -217,6 +218,8 @@ class DenseQP:
             within ``min(3 |x_prev|, max_radius)`` of x = 0 start in it). Any value gives
             the same solutions; small ones trade ProxSuite rows for re-solves, mostly on
             the first solves, which otherwise see every row.
+        row_scaling: Repeat a failed solve (not certified infeasible) with the rows of
+            ``A`` and ``C`` divided by their norms (:meth:`_solve_scaled`).
     """
 
     #: Outer-iteration cap of a cold re-solve after a failed warm solve.
@@ -424,6 +427,19 @@ class DenseQP:
     def _solve_rows(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
                     C: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
                     ub: np.ndarray) -> QPSolution:
+        """:meth:`_solve_scaled` as handed over; with ``row_scaling``, a solve that fails
+        without being certified infeasible is repeated row-scaled (the QPs that ProxSuite
+        solves as they are keep their exact answers)."""
+        sol = self._solve_scaled(H, g, A, b, C, lower, upper, lb, ub, False)
+        if (self.row_scaling and not sol.solved
+                and sol.status != "PROXQP_PRIMAL_INFEASIBLE"):
+            again = self._solve_scaled(H, g, A, b, C, lower, upper, lb, ub, True)
+            return dataclasses.replace(again, iterations=sol.iterations + again.iterations)
+        return sol
+
+    def _solve_scaled(self, H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
+                      C: np.ndarray, lower: np.ndarray, upper: np.ndarray, lb: np.ndarray,
+                      ub: np.ndarray, row_scaling: bool) -> QPSolution:
         """:meth:`solve` with every row handed to ProxSuite (on a working set).
 
         With ``row_scaling`` ProxSuite sees every row of ``A`` and ``C`` divided by its
@@ -437,7 +453,7 @@ class DenseQP:
         up = np.clip(np.concatenate([upper, ub]), -BIG, BIG)
         r = np.ones(len(G))
         r_eq = np.ones(self.n_eq)
-        if self.row_scaling:
+        if row_scaling:
             r[: self.n_in] = np.maximum(np.linalg.norm(C, axis=1), 1.0)
             r_eq = np.maximum(np.linalg.norm(A, axis=1), 1.0)
         scaled = bool(np.any(r > 1.0) or np.any(r_eq > 1.0))
