@@ -223,7 +223,9 @@ class SQPOptions:
             and its second-order corrections): a step QP that ProxSuite cannot solve
             within ``qp_step_max_iter * qp_step_max_inner_iter`` iterations is treated as
             unsolved (elastic mode takes over); infeasible linearisations otherwise ran
-            to 8,000-14,000 iterations without a certificate (zoo z30, z27).
+            to 8,000-14,000 iterations without a certificate (zoo z30, z27). At 25 x 20
+            the bundled human energy task took another path (189436.07, +1.2e-5); at
+            25 x 40 it keeps its cost (6e-11).
         qp_step_max_inner_iter: Cap on the inner iterations per outer one of a step QP.
         qp_screening: Solve each QP on a working set of rows (exact; see
             :mod:`fictload.solvers.qp`) instead of all rows.
@@ -265,7 +267,7 @@ class SQPOptions:
     qp_max_inner_iter: int = 200
     qp_tol: float = 1e-8
     qp_step_max_iter: int = 25
-    qp_step_max_inner_iter: int = 20
+    qp_step_max_inner_iter: int = 40
     qp_screening: bool = True
     qp_working_radius: float = 0.1
     qp_row_scaling: bool = True
