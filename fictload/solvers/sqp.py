@@ -157,11 +157,17 @@ class _SQPSolver:
         key = (role, detect_infeasibility)
         if key not in self._qps:
             opts = self.options
-            self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol, max_iter=opts.qp_max_iter,
-                                     max_iter_in=opts.qp_max_inner_iter,
+            step = role == "step"
+            self._qps[key] = DenseQP(n, n_eq, n_in, tol=opts.qp_tol,
+                                     max_iter=min(opts.qp_max_iter, opts.qp_step_max_iter)
+                                     if step else opts.qp_max_iter,
+                                     max_iter_in=min(opts.qp_max_inner_iter,
+                                                     opts.qp_step_max_inner_iter)
+                                     if step else opts.qp_max_inner_iter,
                                      detect_infeasibility=detect_infeasibility,
                                      screening=opts.qp_screening,
-                                     max_radius=opts.qp_working_radius)
+                                     max_radius=opts.qp_working_radius,
+                                     row_scaling=opts.qp_row_scaling and role == "step")
         return self._qps[key]
 
     def _counted(self, sol: QPSolution) -> QPSolution:
@@ -224,8 +230,13 @@ class _SQPSolver:
         lb_w = np.append(pb.lb - ev.x, 0.0)
         ub_w = np.append(pb.ub - ev.x, _BIG)
         # Feasible by construction: never let ProxSuite claim otherwise.
-        sol = self._counted(self._qp(role, n + 1, 0, 2 * (me + mi),
-                                     detect_infeasibility=False).solve(
+        qp = self._qp(role, n + 1, 0, 2 * (me + mi), detect_infeasibility=False)
+        if role == "elastic":
+            # Cold: the previous elastic QP had another penalty (or another x), and warm
+            # from it one took 4,667 ProxSuite iterations to the cap where a cold start
+            # took 39 (zoo z09).
+            qp.forget()
+        sol = self._counted(qp.solve(
             H_w, g_w, np.zeros((0, n + 1)), np.zeros(0), C_w,
             np.concatenate([-big, lower]), np.concatenate([upper, big]), lb_w, ub_w))
         rows = scale * (sol.z_in[: me + mi] + sol.z_in[me + mi:]) / norms
@@ -601,8 +612,13 @@ class _SQPSolver:
                     "constraints cannot be satisfied: x is a stationary point of the "
                     "constraint violation")
             elif p_norm <= opts.step_tol * (1.0 + float(np.max(np.abs(ev.x)))):
+                # A vanishing step is no optimality proof: only the KKT test is (a wrong
+                # gradient or a degenerate QP stalls the steps anywhere). KKT held, the
+                # first test above would have said "optimal".
                 if ev.max_violation <= opts.feasibility:
-                    status, message = "optimal", "step below tolerance at a feasible point"
+                    status, message = "error", (
+                        f"step below tolerance at a feasible point that is not a KKT point "
+                        f"(kkt residual {kkt:.1e} > {opts.tolerance:.0e})")
                 else:
                     status, message = "error", "step below tolerance at an infeasible point"
             elif k == opts.max_iter:
