@@ -14,6 +14,15 @@ point, over the configurations that put the end effector on it,
   dynamic problem (:mod:`fictload.planning.feasibility`).
 
 Both are small smooth NLPs solved by scipy's SLSQP from several deterministic starts.
+
+Whether a point is out of reach is claimed only with a proof: :meth:`StaticAnalysis.reach`
+bounds the tool point's distance from the base over every posture (the triangle
+inequality along the chain, through points on the joint axes, with the prismatic
+ranges), and a point farther than that bound plus the path's tolerance is out of reach
+(:meth:`StaticAnalysis.out_of_reach`). An inverse kinematics that fails from every start
+proves nothing; :meth:`StaticAnalysis.nearest` is the most robust posture search there is
+here (damped least squares from many starts), and what it does not reach is left to the
+dynamic problem.
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import minimize
 
+from ..exceptions import TaskError
 from ..robot.model import RobotModel
 from .dynamics import InverseDynamics
 from .loads import ExternalLoad
@@ -95,6 +105,7 @@ class StaticAnalysis:
         # the same point: each is computed once per point.
         self._memo: dict[str, tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
         self.axes = self._task_axes()
+        self._reach: float | None = None
 
     def _cached(self, key: str, q_real: np.ndarray, compute):
         hit = self._memo.get(key)
@@ -214,6 +225,149 @@ class StaticAnalysis:
             q = np.clip(q - step, self.lower, self.upper)
         return q
 
+    def reach(self) -> float:
+        """An upper bound [m] on the tool point's distance from the world origin over every
+        posture within the joint limits (fictitious joints at zero): ``inf`` if a joint is
+        not a one-axis revolute or prismatic joint, or a prismatic range is unbounded.
+
+        Each revolute joint's axis is fixed in its parent, so the distance between a point
+        on one joint's axis and a point on the next one's is a constant of the chain (for a
+        prismatic joint, the largest over its range, reached at an end: the distance is
+        convex in the stroke). Their sum, with the world origin first and the tool point
+        last, bounds the distance by the triangle inequality, for any choice of the points
+        along the axes; the points are chosen to make it small (a convex minimisation;
+        any choice is a valid bound, so its convergence does not matter).
+        """
+        model = self.robot.model
+        joint = model.frames[self.frame].parentJoint
+        chain = []
+        while joint > 0:
+            chain.append(joint)
+            joint = model.parents[joint]
+        chain.reverse()
+        data = model.createData()
+        q0 = pin.neutral(model)
+        pin.computeJointJacobians(model, data, q0)
+        real = set(self.robot.real_indices.tolist())
+        segments = []  # (offset, axis of the joint's own point, axis of the parent's, strokes)
+        previous_axis = np.zeros(3)
+        for j in chain:
+            if model.joints[j].nv != 1:
+                return float("inf")
+            iv = model.joints[j].idx_v
+            motion = pin.getJointJacobian(model, data, j, pin.LOCAL)[:, iv]
+            linear, angular = motion[:3], motion[3:]
+            placement = model.jointPlacements[j]
+            if np.linalg.norm(angular) > 1e-12 and np.linalg.norm(linear) < 1e-12:
+                axis, strokes = angular / np.linalg.norm(angular), (0.0,)
+            elif np.linalg.norm(angular) < 1e-12:
+                axis = linear / np.linalg.norm(linear)
+                iq = model.joints[j].idx_q
+                lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+                if iv not in real:
+                    strokes = (0.0,)
+                elif not (np.isfinite(lo) and np.isfinite(hi)) or max(abs(lo), abs(hi)) > 1e6:
+                    return float("inf")
+                else:
+                    strokes = (float(lo), float(hi))
+            else:
+                return float("inf")  # a helical joint
+            segments.append((placement.translation.copy(), placement.rotation @ axis,
+                             previous_axis, strokes))
+            previous_axis = axis
+        tip_frame = model.frames[self.frame].placement
+        tip = tip_frame.translation + tip_frame.rotation @ self.point
+
+        def bound(lam: np.ndarray) -> float:
+            total, before = 0.0, 0.0
+            for (offset, axis, parent_axis, strokes), own in zip(segments, lam, strict=True):
+                total += max(float(np.linalg.norm(offset + (own + q) * axis
+                                                  - before * parent_axis)) for q in strokes)
+                before = own
+            return total + float(np.linalg.norm(tip - before * previous_axis))
+
+        if not segments:
+            return float(np.linalg.norm(tip))
+        zero = np.zeros(len(segments))
+        best = minimize(bound, zero, method="Powell", options={"xtol": 1e-6, "maxiter": 50})
+        return float(min(bound(zero), bound(np.asarray(best.x, dtype=float))))
+
+    def out_of_reach(self, target: np.ndarray, tolerance: float) -> str | None:
+        """Why ``target`` [m] is proven out of reach (farther from the base than
+        :meth:`reach` plus ``tolerance`` [m], how far the path may stray), else None."""
+        if self._reach is None:
+            self._reach = self.reach()
+        distance = float(np.linalg.norm(target))
+        if distance > self._reach + tolerance:
+            return (f"{distance:.4g} m from the base, beyond the {self._reach:.4g} m the "
+                    f"chain can reach in any posture (+ the path's tolerance "
+                    f"{tolerance:.3g} m)")
+        return None
+
+    def nearest(self, target: np.ndarray, starts: list[np.ndarray], restarts: int = 32,
+                iterations: int = 100) -> np.ndarray:
+        """The posture (real joints), shape (n,), that brings the point closest to
+        ``target`` [m] found from ``starts`` and then ``restarts`` random postures:
+        Levenberg–Marquardt on the position error, clipped to the joint limits (the
+        damping grows where a step does not reduce the error, e.g. at a joint limit or a
+        singularity). Stops at the first posture within 1e-9 m."""
+        best, best_error = None, np.inf
+        candidates = [*starts, *self.seeds(restarts + 1, rng_seed=1)[1:]]
+        for start in candidates:
+            q = self._levenberg_marquardt(target, start, iterations)
+            error = float(np.linalg.norm(self.position(q)[0] - target))
+            if error < best_error:
+                best, best_error = q, error
+            if best_error < 1e-9:
+                break
+        return best
+
+    def _levenberg_marquardt(self, target: np.ndarray, q: np.ndarray, iterations: int
+                             ) -> np.ndarray:
+        q = np.clip(np.asarray(q, dtype=float), self.lower, self.upper)
+        point, jac = self.position(q)
+        error = (point - target)[self.axes]
+        damping = 1e-6
+        for _ in range(iterations):
+            norm = float(np.linalg.norm(error))
+            if norm < 1e-12:
+                break
+            J = jac[self.axes]
+            step = J.T @ np.linalg.solve(J @ J.T + damping * np.eye(len(error)), error)
+            trial = np.clip(q - step, self.lower, self.upper)
+            trial_point, trial_jac = self.position(trial)
+            trial_error = (trial_point - target)[self.axes]
+            if np.linalg.norm(trial_error) < norm:
+                q, jac, error = trial, trial_jac, trial_error
+                damping = max(damping / 10.0, 1e-12)
+            else:
+                damping *= 10.0
+                if damping > 1e6:
+                    break
+        return q
+
+    def posture_on(self, target: np.ndarray, starts: list[np.ndarray], tolerance: float,
+                   where: str) -> np.ndarray:
+        """A posture on ``target`` (within 1e-6 m) if :meth:`nearest` finds one, else the
+        closest one found; raises only if the point is proven out of reach.
+
+        Args:
+            target: The point [m], shape (3,).
+            starts: Postures to start from first.
+            tolerance: How far the path may stray [m] (the proof's allowance).
+            where: ``file: path point [...] at t = ... s`` for the error.
+
+        Raises:
+            TaskError: ``target`` is farther than :meth:`reach` allows.
+        """
+        q = self.nearest(target, starts)
+        if np.linalg.norm(self.position(q)[0] - target) >= 1e-6:
+            proof = self.out_of_reach(target, tolerance)
+            if proof is not None:
+                link = self.robot.model.frames[self.frame].name
+                raise TaskError(f"{where} is out of reach of '{link}': {proof}")
+        return q
+
     def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin | None:
         """Best static torque-limit margin over postures on ``target`` from ``seeds``;
         ``None`` if no start leads onto the point (out of reach)."""
@@ -245,6 +399,10 @@ class StaticAnalysis:
                                         {"type": "ineq", "fun": limits, "jac": limits_jac}],
                            options={"maxiter": 300, "ftol": 1e-12})
             found = self.margin_at(res.x[:n], target)
+            if found.position_error >= 1e-6:
+                # SLSQP can stop off the point when the margin is far below zero (a limit
+                # far below the need): the projection keeps the posture's torques.
+                found = self.margin_at(self.project(target, res.x[:n]), target)
             if found.position_error < 1e-6 and (best is None or found.margin > best.margin):
                 best = found
         return best

@@ -339,7 +339,7 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         progress: Called with a line every few path samples.
 
     Raises:
-        TaskError: A path point no posture of this seed's kind reaches.
+        TaskError: A path point proven out of reach.
         ValueError: An unknown seed name.
     """
     if name not in SEEDS:
@@ -369,22 +369,27 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
         return _posture(statics, target, cost, starts if previous is None else [previous],
                         previous, SMOOTHNESS)
     return fitted_guess(transcription, robot, _follow_path(task, transcription, posture,
-                                                           progress))
+                                                           statics, progress))
 
 
 def _follow_path(task: Task, transcription: Transcription,
                  posture: Callable[[np.ndarray, np.ndarray | None], np.ndarray | None],
+                 statics: StaticAnalysis,
                  progress: Callable[[str], None] | None = None) -> np.ndarray:
     """Postures (N, n_real) along the path by continuation: ``posture(target, previous)``
-    at each sample, ``previous`` being the sample before's (``None`` at the first)."""
+    at each sample, ``previous`` being the sample before's (``None`` at the first). A
+    sample it does not reach gets the closest posture found
+    (:meth:`StaticAnalysis.posture_on`, which raises only for a point proven out of
+    reach): the seed is then off the path there, and the solve and the verdict decide."""
     points = transcription.path_points
     out: list[np.ndarray] = []
     for k, target in enumerate(points):
         found = posture(target, out[-1] if out else None)
         if found is None:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {transcription.times[k]:.3g} s is out of reach of "
-                            f"'{task.end_effector}'")
+            found = statics.posture_on(
+                target, out[-1:], task.path.tolerance,
+                f"{task.source}: path point {np.round(target, 4).tolist()} at "
+                f"t = {transcription.times[k]:.3g} s")
         out.append(found)
         _report(progress, k, transcription)
     return np.array(out)
@@ -476,7 +481,7 @@ def load_aware_postures(task: Task, robot: RobotModel, effort: np.ndarray,
     best of several starts at t = 0.
 
     Raises:
-        TaskError: No path, or a path point out of reach.
+        TaskError: No path, or a path point proven out of reach.
     """
     if task.path is None or task.end_effector is None:
         raise TaskError(f"{task.source}: initial_guess: auto needs a path; give "
@@ -491,7 +496,7 @@ def load_aware_postures(task: Task, robot: RobotModel, effort: np.ndarray,
             found = statics.ik(target, [statics.project(target, previous),
                                         *statics.seeds(8)], previous)
         return found
-    return _follow_path(task, transcription, posture, progress)
+    return _follow_path(task, transcription, posture, statics, progress)
 
 
 def _smooth(u: np.ndarray) -> np.ndarray:

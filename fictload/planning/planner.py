@@ -239,8 +239,13 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
     the planner's first seed uses (:meth:`StaticAnalysis.ik`) before it is called out of
     reach, so this check rejects no more than that seed would, only sooner.
 
+    A sample none of these reaches is rejected only if it is *proven* out of reach (farther
+    from the base than :meth:`StaticAnalysis.reach` allows, beyond the path's tolerance);
+    otherwise the closest posture found stands in for it, and the dynamic problem and the
+    verdict stage decide.
+
     Raises:
-        TaskError: A path point out of reach (file, point and time).
+        TaskError: A path point proven out of reach (file, point, time and the bound).
     """
     if task.path is None or task.end_effector is None:
         return
@@ -262,8 +267,10 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
             found = statics.ik(target, seeds if previous is None else [previous, *seeds],
                                previous)
         if found is None:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {t:.3g} s is out of reach of '{task.end_effector}'")
+            # Called out of reach only with a proof (the chain's reach bound); a posture
+            # search that fails proves nothing, and the dynamic problem decides.
+            found = statics.posture_on(target, [] if previous is None else [previous],
+                                       task.path.tolerance, _where(task, target, t))
         previous = found
 
 
@@ -283,9 +290,11 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
         if best is None and len(starts) < len(seeds):
             best = statics.margin(points[k], seeds)  # the warm start fell off the point
         if best is None:
-            raise TaskError(f"{task.source}: path point {np.round(points[k], 4).tolist()} "
-                            f"at t = {times[k]:.3g} s is out of reach of "
-                            f"'{task.end_effector}'")
+            # No margin search ended on the point: the closest posture found (raises only
+            # for a point proven out of reach).
+            q = statics.posture_on(points[k], starts, task.path.tolerance,
+                                   _where(task, points[k], times[k]))
+            best = statics.margin_at(q, points[k])
         if found[k] is None or best.margin > found[k].margin:
             found[k] = best
 
@@ -310,6 +319,11 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
                      margins=margins_arr, joints=[f.joint for f in found],
                      binding=[f.binding for f in found], worst=worst,
                      postures=np.array([f.q for f in found]))
+
+
+def _where(task: Task, point: np.ndarray, t: float) -> str:
+    """``file: path point [...] at t = ... s``: where an out-of-reach error points."""
+    return f"{task.source}: path point {np.round(point, 4).tolist()} at t = {t:.3g} s"
 
 
 def quick_screen(task: Task, robot: RobotModel, effort: np.ndarray, postures: np.ndarray

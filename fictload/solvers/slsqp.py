@@ -20,6 +20,10 @@ from .problem import (
 )
 from .threads import single_threaded
 
+#: Times SLSQP is resumed from its own end point when it exits 0 ("|f change| < ftol")
+#: short of the KKT test.
+RESUMES = 2
+
 # --------------------------------------------------------------------------------------
 # SciPy SLSQP baseline
 # --------------------------------------------------------------------------------------
@@ -34,8 +38,12 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     QP settings do not apply. Two-sided inequalities are split into their finite sides.
     Box multipliers, which SciPy does not return, are recovered from the stationarity
     residual at active bounds, so ``kkt_residual`` is comparable to :func:`solve_sqp`'s.
-    SciPy's exit 8 (line search failed) counts as optimal when that KKT residual and the
-    violation are within the tolerances.
+    ``optimal`` needs that KKT residual within ``options.tolerance`` and the violation
+    within ``options.feasibility``, whatever SciPy's exit: its exit 0 ("|f change| <
+    ftol") short of the KKT test is resumed from its end point (at most :data:`RESUMES`
+    times, within ``max_iter`` in all) and otherwise reported as ``error``
+    (``iteration_limit`` at the cap); its exit 8 (line search failed) counts as optimal
+    when the KKT test passes.
 
     Args:
         problem: The nonlinear program.
@@ -88,12 +96,52 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
 
     if opts.callback is not None:
         opts.callback(_progress(0, at(x0), x0))
-    raw = minimize(lambda x: at(x).f, x0, jac=lambda x: at(x).grad, method="SLSQP",
-                   bounds=bounds, constraints=constraints,
-                   callback=report if opts.callback is not None else None,
-                   options={"maxiter": max(opts.max_iter, 1), "ftol": 1e-4 * opts.tolerance})
+    iterations, x_start, raw, kkt, mult = 0, x0, None, np.inf, None
+    for _ in range(1 + RESUMES):
+        raw = minimize(lambda x: at(x).f, x_start, jac=lambda x: at(x).grad, method="SLSQP",
+                       bounds=bounds, constraints=constraints,
+                       callback=report if opts.callback is not None else None,
+                       options={"maxiter": max(opts.max_iter - iterations, 1),
+                                "ftol": 1e-4 * opts.tolerance})
+        iterations += int(raw.nit)
+        ev = at(raw.x)
+        mult = _multipliers(pb, ev, raw, lower_rows, upper_rows)
+        kkt = kkt_residual(pb, ev, mult)
+        # SciPy's exit 0 means "|f change| < ftol", not a KKT point (|x|_1 ends there with
+        # a KKT residual of 1.0): resume from its end point (a fresh quasi-Newton model),
+        # and call it optimal only if our own KKT test passes.
+        if (int(raw.status) != 0 or kkt <= opts.tolerance or iterations >= opts.max_iter
+                or np.array_equal(raw.x, x_start)):
+            break
+        x_start = np.array(raw.x, dtype=float)
 
-    ev = at(raw.x)
+    statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
+    status = statuses.get(int(raw.status), "error")
+    message = str(raw.message)
+    if (int(raw.status) == 8 and ev.max_violation <= opts.feasibility
+            and kkt <= opts.tolerance):
+        # "Positive directional derivative for linesearch": SLSQP's line search fails at
+        # round-off level at the optimum; seen on a planning test with one BLAS thread
+        # only (KKT residual 7e-8). Our own KKT test decides.
+        status = "optimal"
+    if status == "optimal" and kkt > opts.tolerance:
+        status = "iteration_limit" if iterations >= opts.max_iter else "error"
+        message = (f"{message} (SciPy's exit {int(raw.status)}), but the KKT residual "
+                   f"{kkt:.3g} is above the tolerance {opts.tolerance:.3g}: not optimal")
+    if status == "optimal" and ev.max_violation > opts.feasibility:
+        status = "error"
+    return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=iterations,
+                     multipliers=mult, kkt_residual=kkt,
+                     max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
+                     cpu_time=time.process_time() - cpu_start,
+                     history=(), message=message, n_evaluations=n_evaluations)
+
+
+def _multipliers(pb: NLPProblem, ev: Evaluation, raw, lower_rows: np.ndarray,
+                 upper_rows: np.ndarray) -> Multipliers:
+    """SciPy's multipliers in this module's sign convention, with the box multipliers
+    (which SciPy does not return) recovered from the stationarity residual at active
+    bounds."""
     # SciPy: grad f = sum lambda_i grad g_i with g_i >= 0, i.e. the opposite sign of ours.
     lam = np.asarray(getattr(raw, "multipliers", np.zeros(0)), dtype=float)
     y = np.zeros(pb.n_eq)
@@ -108,24 +156,7 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     at_lower = np.abs(ev.x - pb.lb) <= tol
     z_box = np.where(at_upper & (remainder > 0), remainder, 0.0)
     z_box = np.where(at_lower & (remainder < 0), remainder, z_box)
-    mult = Multipliers(y, z_in, z_box)
-
-    statuses: dict[int, Status] = {0: "optimal", 4: "infeasible", 9: "iteration_limit"}
-    status = statuses.get(int(raw.status), "error")
-    kkt = kkt_residual(pb, ev, mult)
-    if (int(raw.status) == 8 and ev.max_violation <= opts.feasibility
-            and kkt <= opts.tolerance):
-        # "Positive directional derivative for linesearch": SLSQP's line search fails at
-        # round-off level at the optimum; seen on a planning test with one BLAS thread
-        # only (KKT residual 7e-8). Our own KKT test decides.
-        status = "optimal"
-    if status == "optimal" and ev.max_violation > opts.feasibility:
-        status = "error"
-    return SQPResult(x=ev.x.copy(), f=ev.f, status=status, iterations=int(raw.nit),
-                     multipliers=mult, kkt_residual=kkt,
-                     max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
-                     cpu_time=time.process_time() - cpu_start,
-                     history=(), message=str(raw.message), n_evaluations=n_evaluations)
+    return Multipliers(y, z_in, z_box)
 
 
 def _progress(iteration: int, ev: Evaluation, previous: np.ndarray) -> IterationInfo:
