@@ -119,10 +119,8 @@ def test_slsqp_success_on_an_infeasible_point_is_an_error(monkeypatch):
     assert solve_slsqp(problem, np.zeros(2)).status == "error"
 
 
-@pytest.mark.xfail(strict=True, reason="verdict bug: SciPy's exit 0 is called optimal without "
-                   "our KKT test (measured: |x|_1 ends 'optimal' with KKT residual 1.0, "
-                   "a gradient off by 1e-3 with 1.2e-3)")
 def test_slsqp_success_short_of_the_kkt_test_is_not_called_optimal():
+    """|x|_1 (a kink at the optimum): SciPy's exit 0 with a KKT residual of 1.0."""
     kinked = NLPProblem(n=2, objective=lambda x: (float(np.abs(x).sum()), np.sign(x)))
     result = solve_slsqp(kinked, X0.copy())
     assert result.status != "optimal" or result.kkt_residual <= 1e-6, result.kkt_residual

@@ -95,7 +95,8 @@ class Phase1Result:
     """Outcome of :func:`phase1`.
 
     Attributes:
-        value: ``t*``, the largest scaled violation at the phase-1 point (0: feasible).
+        value: ``t*``, the largest violation at the phase-1 point (0: feasible), in the
+            rows' natural units: fractions of the limit (torques, constraint loads).
         converged: The phase-1 solve met its KKT conditions (``t*`` is a local optimum).
         tolerance: Violations up to this count as met (the task's feasibility tolerance).
         x: The phase-1 point (free control-point vector), shape (n,).
@@ -112,6 +113,8 @@ class Phase1Result:
             :mod:`fictload.planning.verdict`).
         starts: How many starts' phase-1 solves this one is the best of.
         start_x: The point the phase-1 started from (free vector), shape (n,).
+        original: Largest violation of the ``t`` rows at ``x`` in the transcription's
+            own scaled units (constraint loads squared), for the feasibility test.
     """
 
     value: float
@@ -128,6 +131,7 @@ class Phase1Result:
     start: str = ""
     starts: int = 1
     start_x: np.ndarray | None = None
+    original: float = 0.0
 
     @property
     def certified(self) -> bool:
@@ -137,7 +141,8 @@ class Phase1Result:
     @property
     def feasible(self) -> bool:
         """The phase-1 found a point meeting every constraint within tolerance."""
-        return self.value <= self.tolerance and self.held_excess <= self.tolerance
+        return (self.value <= self.tolerance and self.held_excess <= self.tolerance
+                and self.original <= self.tolerance)
 
     def where(self, rows: int = 3) -> str:
         """The binding constraints in words: ``torque j1 at t = 1.7, 1.9 s; ...``."""
@@ -192,6 +197,25 @@ def _natural_excess(kind: str, scaled: np.ndarray) -> np.ndarray:
     return scaled
 
 
+#: The shift under the square root of a constraint-load row in phase-1 (its derivative
+#: stays finite at zero load).
+ROOT_SHIFT = 1e-6
+
+
+def _rooted(values: np.ndarray, rooted: np.ndarray) -> np.ndarray:
+    """``sqrt(c + ROOT_SHIFT)`` on the ``rooted`` rows, ``c`` elsewhere."""
+    return np.where(rooted, np.sqrt(np.maximum(values, 0.0) + ROOT_SHIFT), values)
+
+
+def _rooted_jacobian(values: np.ndarray, jac: np.ndarray, rooted: np.ndarray) -> np.ndarray:
+    """The Jacobian of :func:`_rooted` (chain rule on the rooted rows)."""
+    if not rooted.any():
+        return jac
+    out = np.array(jac, dtype=float)
+    out[rooted] /= 2.0 * np.sqrt(np.maximum(values[rooted], 0.0) + ROOT_SHIFT)[:, None]
+    return out
+
+
 def _inf(values: np.ndarray) -> np.ndarray:
     return np.where(values >= BIG, np.inf, np.where(values <= -BIG, -np.inf, values))
 
@@ -213,7 +237,17 @@ def phase1_problem(transcription: Transcription, x0: np.ndarray,
     n = tr.n
     A, b = tr.linear_equalities()
     c, _, lower, upper = tr.inequalities(x0)
-    keep = np.array([kind in held for kind, _, _ in tr.constraint_names()], dtype=bool)
+    names = tr.constraint_names()
+    keep = np.array([kind in held for kind, _, _ in names], dtype=bool)
+    # Constraint-load rows are (|F| / bound)^2 <= 1: phase-1 bounds sqrt(. + ROOT_SHIFT)
+    # instead (the same set), so that t is |F| / bound - 1 like a torque's fraction of
+    # its limit. Squared, t* grows with the square of the need (z00 of the zoo: 399 for a
+    # bound at 5 % of the proven minimum) and SLSQP crept along the minimax's many active
+    # rows without meeting its KKT test in 300 iterations.
+    rooted = np.array([kind.startswith("constraint_") for kind, _, _ in names], dtype=bool) \
+        & (lower <= -BIG) & (upper < BIG) & ~keep
+    c, lower, upper = _rooted(c, rooted), lower, np.where(rooted, _rooted(upper, rooted),
+                                                          upper)
     up = np.flatnonzero((upper < BIG) & ~keep)
     down = np.flatnonzero((lower > -BIG) & ~keep)
     rows = np.concatenate([up, down])
@@ -230,6 +264,7 @@ def phase1_problem(transcription: Transcription, x0: np.ndarray,
 
     def constraints(w: np.ndarray):
         values, jac, _, _ = tr.inequalities(w[:n])
+        values, jac = _rooted(values, rooted), _rooted_jacobian(values, jac, rooted)
         return (A @ w[:n] - b, A_w,
                 np.concatenate([values[rows] / scale + sign[:, 0] * w[n], values[fixed]]),
                 np.vstack([np.hstack([jac[rows] / scale, sign]),
@@ -328,7 +363,13 @@ def _result(transcription: Transcription, solved: SQPResult, rows: np.ndarray,
     # constrained to the tolerance; how far they are off is kept apart.
     bounded = np.zeros(len(names), dtype=bool)
     bounded[rows] = True
-    value = float(max(scale * solved.x[n], np.max(scaled[bounded], initial=0.0), 0.0))
+    # In the rows' natural units (constraint loads as |F| / bound - 1, as phase-1 bounds
+    # them); the squared excess is at least as large, so t* above the tolerance still
+    # certifies the transcription's rows, and a feasible point is tested in both.
+    natural = np.array([_natural_excess(kind, np.array(e)) for (kind, _, _), e
+                        in zip(names, scaled, strict=True)], dtype=float)
+    value = float(max(scale * solved.x[n], np.max(natural[bounded], initial=0.0), 0.0))
+    original = float(max(np.max(scaled[bounded], initial=0.0), 0.0))
     held_excess = float(max(np.max(scaled[~bounded], initial=0.0), 0.0))
     excess: dict[str, float] = {}
     for (kind, joint, _), row_excess in zip(names, scaled, strict=True):
@@ -353,4 +394,4 @@ def _result(transcription: Transcription, solved: SQPResult, rows: np.ndarray,
                         tolerance=tolerance, x=x.copy(), binding=tuple(binding),
                         excess=excess, iterations=iterations, wall_time=wall_time,
                         solver_message=f"slsqp: {solved.message}", held=held,
-                        held_excess=held_excess)
+                        held_excess=held_excess, original=original)
