@@ -225,8 +225,11 @@ def test_phase1_certificate_weights_share_the_multipliers_and_progress_is_report
     assert {row.kind for row in result.binding} == {"constraint_force"}
     # 98.1 N of weight on average against 95 N: at least 3.3 % over somewhere.
     assert result.excess["constraint_force j3"] >= 98.1 / 95 - 1 - 1e-3
+    # t* in the bound's unit (|F| / bound - 1, as phase-1 bounds it); the transcription's
+    # squared row excess is kept apart for the feasibility test.
+    assert result.value == pytest.approx(result.excess["constraint_force j3"], rel=1e-6)
     c, _, lower, upper = tr.inequalities(result.x[:tr.n])
-    assert np.maximum(c - upper, lower - c).max() == pytest.approx(result.value, rel=1e-6)
+    assert np.maximum(c - upper, lower - c).max() == pytest.approx(result.original, rel=1e-6)
 
 
 def test_phase1_problem_keeps_the_bounds_and_starts_inside_them():
