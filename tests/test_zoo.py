@@ -26,6 +26,8 @@ OUT_OF_REACH = 12     # a path leaving the reach, spatial, 5 joints
 BASE_FORCE = 8        # a vertical prismatic base below the arm's weight, 8 joints
 PRISMATIC = 13        # limits above a known motion's torques, prismatic base, 4 joints
 FAR_BOUND = 0         # constraint-force bound at 5 % of its proven minimum, 6 joints
+SCREENED_REACH = 20   # base torque limit below its proof, spatial, 4 joints: the static
+                      # screen's posture search failed on it ("out of reach", unproven)
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +41,7 @@ def built(tmp_path_factory) -> dict[int, zoo.ZooTask]:
 def built_slow(tmp_path_factory) -> dict[int, zoo.ZooTask]:
     folder = tmp_path_factory.mktemp("zoo_slow")
     return {int(t.name[1:3]): t for t in zoo.generate(
-        folder, only=(OUT_OF_REACH, BASE_FORCE, PRISMATIC, FAR_BOUND))}
+        folder, only=(OUT_OF_REACH, BASE_FORCE, PRISMATIC, FAR_BOUND, SCREENED_REACH))}
 
 
 def _motion(task, P: np.ndarray, points: int = 2001):
@@ -317,8 +319,24 @@ def test_default_solver_plans_a_feasible_task_the_screen_flags(built_slow):
 
 @pytest.mark.slow
 def test_default_solver_rejects_a_path_out_of_reach(built_slow):
-    with pytest.raises(TaskError, match="out of reach"):
-        plan(built_slow[OUT_OF_REACH].load())
+    made = built_slow[OUT_OF_REACH]
+    with pytest.raises(TaskError, match="out of reach .* beyond the .* m the chain can "
+                       "reach") as caught:
+        plan(made.load())
+    # The planner's bound is at most the zoo's (both triangle inequalities).
+    bound = float(str(caught.value).split("beyond the ")[1].split(" m")[0])
+    assert bound <= made.proof["minimum"] + 1e-3
+
+
+@pytest.mark.slow
+def test_a_task_the_screen_could_not_reach_is_classified_not_rejected(built_slow):
+    """On main the static screen's margin search ended off the first path point (a base
+    limit far below the need) and the task was rejected as out of reach, though its known
+    motion tracks the path; unproven, it now goes to the dynamic problem."""
+    made = built_slow[SCREENED_REACH]
+    assert made.proof["kind"] == "base_torque"
+    result = plan(made.load())
+    assert result.status == "infeasible", result.message
 
 
 def test_default_solver_calls_the_base_torque_task_infeasible(built):
