@@ -320,8 +320,8 @@ def test_default_solver_plans_a_feasible_task_the_screen_flags(built_slow):
 @pytest.mark.slow
 def test_default_solver_rejects_a_path_out_of_reach(built_slow):
     made = built_slow[OUT_OF_REACH]
-    with pytest.raises(TaskError, match="out of reach .* beyond the .* m the chain can "
-                       "reach") as caught:
+    with pytest.raises(TaskError, match=r"out of reach .* beyond the .* m the chain can "
+                       r"reach") as caught:
         plan(made.load())
     # The planner's bound is at most the zoo's (both triangle inequalities).
     bound = float(str(caught.value).split("beyond the ")[1].split(" m")[0])
