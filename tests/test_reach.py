@@ -3,6 +3,8 @@
 arm, and a point the posture search misses but the bound does not exclude is left to the
 dynamic problem."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from helpers import TASKS
@@ -82,3 +84,17 @@ def test_the_margin_search_returns_a_posture_on_the_point_for_a_limit_far_below_
     target = np.array([0.6 * closed_form, 0.2, 0.0])
     found = limited.margin(target, limited.seeds(4))
     assert found is not None and found.position_error < 1e-6 and found.margin < 0
+
+
+def test_the_screen_says_where_its_search_missed_the_path():
+    """A planar arm's path lifted off its plane: nothing reaches it, nothing proves it out
+    of reach; the screen runs and says where it did not reach the path."""
+    from fictload.planning.planner import analyse
+
+    task = load_task(TASKS / "planar3r_pull_1N_fict.yaml").with_changes(samples=5)
+    lifted = task.with_changes(path=dataclasses.replace(
+        task.path, points=task.path.points + np.array([0.0, 0.0, 0.05])))
+    robot, _ = task_models(lifted)
+    diagnosis = analyse(lifted, robot, effort_limits(lifted, robot))
+    assert len(diagnosis.unreached) == 5
+    assert "not proven out of reach" in diagnosis.message()

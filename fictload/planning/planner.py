@@ -61,6 +61,8 @@ class Diagnosis:
         binding: All binding joints per sample (within 1e-4 of the worst ratio).
         worst: Index of the worst sample.
         postures: Best postures per sample (real joints), shape (N, n).
+        unreached: Sample times [s] where no posture search reached the path point (the
+            closest posture found stands in; the point is not proven out of reach).
         searched: Whether the margins are the best over the postures on the path (the
             search of :func:`analyse`); ``False`` for the quick screen of :func:`plan`,
             whose margins are those of the load-aware guess's postures: lower bounds on
@@ -75,9 +77,19 @@ class Diagnosis:
     worst: int
     postures: np.ndarray
     searched: bool = True
+    unreached: tuple[float, ...] = ()
 
     def message(self) -> str:
         """One line for people (a screen's finding, not a verdict on the motion)."""
+        text = self._finding()
+        if self.unreached:
+            stamps = ", ".join(f"{t:.3g}" for t in self.unreached[:4])
+            text += (f"; the posture search did not reach the path at t = {stamps}"
+                     f"{', ...' if len(self.unreached) > 4 else ''} s (the closest postures "
+                     f"found stand in; not proven out of reach)")
+        return text
+
+    def _finding(self) -> str:
         k = self.worst
         m = self.margins[k]
         if not self.searched:
@@ -295,7 +307,10 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
             q = statics.posture_on(points[k], starts, task.path.tolerance,
                                    _where(task, points[k], times[k]))
             best = statics.margin_at(q, points[k])
-        if found[k] is None or best.margin > found[k].margin:
+        def rank(m: Margin) -> tuple[bool, float]:
+            return m.position_error < 1e-6, m.margin  # on the point first
+
+        if found[k] is None or rank(best) > rank(found[k]):
             found[k] = best
 
     # Continuation forwards, then backwards, each sample warm-started from its neighbour's
@@ -318,7 +333,9 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     return Diagnosis(feasible=bool(margins_arr.min() >= -1e-9), times=times,
                      margins=margins_arr, joints=[f.joint for f in found],
                      binding=[f.binding for f in found], worst=worst,
-                     postures=np.array([f.q for f in found]))
+                     postures=np.array([f.q for f in found]),
+                     unreached=tuple(float(t) for t, f in zip(times, found, strict=True)
+                                     if f.position_error >= 1e-6))
 
 
 def _where(task: Task, point: np.ndarray, t: float) -> str:
