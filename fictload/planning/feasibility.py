@@ -293,8 +293,17 @@ def phase1_problem(transcription: Transcription, x0: np.ndarray,
     return problem, np.append(start, t0 / scale), rows, scale
 
 
+#: KKT tolerance of a phase-1 solve (its objective's gradient has unit norm). SciPy's
+#: SLSQP stops "successfully" (|f change| < ftol) short of 1e-6 on the zoo's prismatic
+#: base task z08 (KKT residual 3.0e-6 at t = 19.00002, the proof's bound being 19, and
+#: again after two resumes from its end point); main counted every such stop converged
+#: whatever its residual. A residual eps means t falls by at most eps per unit step to
+#: first order.
+PHASE1_KKT = 1e-5
+
+
 def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5,
-           max_iter: int = 300, kkt_tol: float = 1e-6,
+           max_iter: int = 300, kkt_tol: float = PHASE1_KKT,
            progress: Callable[[str], None] | None = None) -> Phase1Result:
     """Minimise the largest scaled constraint violation of the transcription from ``x0``.
 
