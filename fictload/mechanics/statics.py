@@ -347,7 +347,7 @@ class StaticAnalysis:
         return q
 
     def posture_on(self, target: np.ndarray, starts: list[np.ndarray], tolerance: float,
-                   where: str) -> np.ndarray:
+                   where: str, search: bool = True) -> np.ndarray | None:
         """A posture on ``target`` (within 1e-6 m) if :meth:`nearest` finds one, else the
         closest one found; raises only if the point is proven out of reach.
 
@@ -356,17 +356,16 @@ class StaticAnalysis:
             starts: Postures to start from first.
             tolerance: How far the path may stray [m] (the proof's allowance).
             where: ``file: path point [...] at t = ... s`` for the error.
+            search: False: only the proof (returns None when there is none).
 
         Raises:
             TaskError: ``target`` is farther than :meth:`reach` allows.
         """
-        q = self.nearest(target, starts)
-        if np.linalg.norm(self.position(q)[0] - target) >= 1e-6:
-            proof = self.out_of_reach(target, tolerance)
-            if proof is not None:
-                link = self.robot.model.frames[self.frame].name
-                raise TaskError(f"{where} is out of reach of '{link}': {proof}")
-        return q
+        proof = self.out_of_reach(target, tolerance)
+        if proof is not None:
+            link = self.robot.model.frames[self.frame].name
+            raise TaskError(f"{where} is out of reach of '{link}': {proof}")
+        return self.nearest(target, starts) if search else None
 
     def margin(self, target: np.ndarray, seeds: list[np.ndarray]) -> Margin | None:
         """Best static torque-limit margin over postures on ``target`` from ``seeds``;

@@ -272,8 +272,13 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
                 return q
         return None
 
+    points = task.path.at(times / task.duration)
+    for t, target in zip(times, points, strict=True):
+        # A proof costs a norm: the first point proven out of reach, before any search.
+        statics.posture_on(target, [], task.path.tolerance, _where(task, target, t),
+                           search=False)
     previous = None
-    for t, target in zip(times, task.path.at(times / task.duration), strict=True):
+    for t, target in zip(times, points, strict=True):
         found = onto(target, seeds if previous is None else [previous, *seeds])
         if found is None:
             found = statics.ik(target, seeds if previous is None else [previous, *seeds],
