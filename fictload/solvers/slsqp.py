@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import lsq_linear, minimize
 
 from .problem import (
     Evaluation,
@@ -41,9 +41,11 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     ``optimal`` needs that KKT residual within ``options.tolerance`` and the violation
     within ``options.feasibility``, whatever SciPy's exit: its exit 0 ("|f change| <
     ftol") short of the KKT test is resumed from its end point (at most :data:`RESUMES`
-    times, within ``max_iter`` in all) and otherwise reported as ``error``
-    (``iteration_limit`` at the cap); its exit 8 (line search failed) counts as optimal
-    when the KKT test passes.
+    times, each with a 100x smaller ``ftol``, within ``max_iter`` in all) and otherwise
+    reported as ``error`` (``iteration_limit`` at the cap); its exit 8 (line search
+    failed) counts as optimal when the KKT test passes. Where SciPy's multipliers (its
+    last QP's) miss the test, the sign-constrained least-squares multipliers of the rows
+    active at the end point are tried too.
 
     Args:
         problem: The nonlinear program.
@@ -97,19 +99,29 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
     if opts.callback is not None:
         opts.callback(_progress(0, at(x0), x0))
     iterations, x_start, raw, kkt, mult = 0, x0, None, np.inf, None
-    for _ in range(1 + RESUMES):
+    for resume in range(1 + RESUMES):
         raw = minimize(lambda x: at(x).f, x_start, jac=lambda x: at(x).grad, method="SLSQP",
                        bounds=bounds, constraints=constraints,
                        callback=report if opts.callback is not None else None,
                        options={"maxiter": max(opts.max_iter - iterations, 1),
-                                "ftol": 1e-4 * opts.tolerance})
+                                # Each resume asks for a 100x smaller change in f.
+                                "ftol": 1e-4 * opts.tolerance * 1e-2 ** resume})
         iterations += int(raw.nit)
         ev = at(raw.x)
         mult = _multipliers(pb, ev, raw, lower_rows, upper_rows)
         kkt = kkt_residual(pb, ev, mult)
+        if kkt > opts.tolerance:
+            # SciPy's multipliers are its last QP's, from the point before: the
+            # sign-constrained least-squares multipliers of the rows active at this
+            # point are as valid a KKT certificate (a round-off miss, 1.01e-6 against
+            # 1e-6, was seen on a sweep case of the 3R at 1 kN).
+            refined = _least_squares_multipliers(pb, ev)
+            refined_kkt = kkt_residual(pb, ev, refined)
+            if refined_kkt < kkt:
+                mult, kkt = refined, refined_kkt
         # SciPy's exit 0 means "|f change| < ftol", not a KKT point (|x|_1 ends there with
-        # a KKT residual of 1.0): resume from its end point (a fresh quasi-Newton model),
-        # and call it optimal only if our own KKT test passes.
+        # a KKT residual of 1.0): resume from its end point (a fresh quasi-Newton model,
+        # a smaller ftol), and call it optimal only if our own KKT test passes.
         if (int(raw.status) != 0 or kkt <= opts.tolerance or iterations >= opts.max_iter
                 or np.array_equal(raw.x, x_start)):
             break
@@ -135,6 +147,37 @@ def solve_slsqp(problem: NLPProblem, x0: np.ndarray,
                      max_violation=ev.max_violation, wall_time=time.perf_counter() - start,
                      cpu_time=time.process_time() - cpu_start,
                      history=(), message=message, n_evaluations=n_evaluations)
+
+
+def _least_squares_multipliers(pb: NLPProblem, ev: Evaluation, gap: float = 1e-7
+                               ) -> Multipliers:
+    """Multipliers minimising the stationarity residual over the rows and bounds within
+    ``gap`` (relative) of a bound at ``ev.x``, each with the sign its bound asks for
+    (``lsq_linear`` with bounds), the equality multipliers free."""
+    def near(value: np.ndarray, bound: np.ndarray) -> np.ndarray:
+        return np.isfinite(bound) & (np.abs(value - bound) <= gap * (1.0 + np.abs(bound)))
+
+    columns = [ev.J_eq.T]
+    lower, upper = [np.full(pb.n_eq, -np.inf)], [np.full(pb.n_eq, np.inf)]
+    pieces = []  # (kind, index, sign)
+    for kind, value, lo, hi, rows in (("in", ev.c_in, pb.l_in, pb.u_in, ev.J_in),
+                                      ("box", ev.x, pb.lb, pb.ub, np.eye(pb.n))):
+        for sign, mask in ((-1.0, near(value, lo)), (1.0, near(value, hi))):
+            index = np.flatnonzero(mask)
+            columns.append(sign * rows[index].T)
+            lower.append(np.zeros(len(index)))
+            upper.append(np.full(len(index), np.inf))
+            pieces.extend((kind, int(i), sign) for i in index)
+    matrix = np.hstack(columns)
+    y = np.zeros(pb.n_eq)
+    z_in, z_box = np.zeros(pb.n_in), np.zeros(pb.n)
+    if matrix.shape[1]:
+        solved = lsq_linear(matrix, -ev.grad, bounds=(np.concatenate(lower),
+                                                      np.concatenate(upper)))
+        y = solved.x[:pb.n_eq]
+        for (kind, i, sign), value in zip(pieces, solved.x[pb.n_eq:], strict=True):
+            (z_in if kind == "in" else z_box)[i] += sign * value
+    return Multipliers(y, z_in, z_box)
 
 
 def _multipliers(pb: NLPProblem, ev: Evaluation, raw, lower_rows: np.ndarray,
