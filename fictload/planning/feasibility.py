@@ -59,9 +59,6 @@ BINDING_SHARE = 1e-3
 HELD = ("path", "orientation")
 #: The held rows' relaxation, as a share of the tolerance.
 HELD_SHARE = 0.5
-#: Largest held-row violation (scaled: tube half-widths, cone units) at the end of an
-#: unconverged held stage for which the one-t fallback is not tried.
-HELD_FALLBACK = 1.0
 #: Phase-1 results per transcription and start: the SQP's feasibility restoration and the
 #: verdict stage ask for the same solve from the same point.
 _MEMO: weakref.WeakKeyDictionary[Transcription, dict[tuple, Phase1Result]] = \
@@ -352,13 +349,11 @@ def phase1(transcription: Transcription, x0: np.ndarray, tolerance: float = 1e-5
         iterations = solved.iterations + (result.iterations if result is not None else 0)
         result = _result(transcription, solved, rows, tolerance,
                          time.perf_counter() - started, attempt, iterations, scale)
-        if result.converged or result.feasible or (attempt and result.held_excess
-                                                    <= HELD_FALLBACK):
-            # A held stage that kept the path (and orientation) near their bounds but
-            # did not converge creeps along the minimax (zoo z00, z04: t still falling
-            # by 1e-5 an iteration after 300); trading the path against the loads does
-            # not converge faster (z04: 300 more iterations, not converged) and would
-            # certify another problem. Only a path that cannot be held falls back.
+        if result.converged or result.feasible:
+            # Else one t for every row: its t* above the tolerance certifies the task as
+            # well (no nearby motion has every row within the tolerance). On zoo z08 the
+            # held stage creeps (t = 19 after 300 iterations, not converged) and the
+            # fallback stops at t = 19.00002 with a KKT residual of 3e-6.
             break
     if progress:
         progress(f"{result.message()} ({result.wall_time:.2f} s)")
