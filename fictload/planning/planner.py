@@ -61,6 +61,8 @@ class Diagnosis:
         binding: All binding joints per sample (within 1e-4 of the worst ratio).
         worst: Index of the worst sample.
         postures: Best postures per sample (real joints), shape (N, n).
+        unreached: Sample times [s] where no posture search reached the path point (the
+            closest posture found stands in; the point is not proven out of reach).
         searched: Whether the margins are the best over the postures on the path (the
             search of :func:`analyse`); ``False`` for the quick screen of :func:`plan`,
             whose margins are those of the load-aware guess's postures: lower bounds on
@@ -75,9 +77,19 @@ class Diagnosis:
     worst: int
     postures: np.ndarray
     searched: bool = True
+    unreached: tuple[float, ...] = ()
 
     def message(self) -> str:
         """One line for people (a screen's finding, not a verdict on the motion)."""
+        text = self._finding()
+        if self.unreached:
+            stamps = ", ".join(f"{t:.3g}" for t in self.unreached[:4])
+            text += (f"; the posture search did not reach the path at t = {stamps}"
+                     f"{', ...' if len(self.unreached) > 4 else ''} s (the closest postures "
+                     f"found stand in; not proven out of reach)")
+        return text
+
+    def _finding(self) -> str:
         k = self.worst
         m = self.margins[k]
         if not self.searched:
@@ -239,8 +251,13 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
     the planner's first seed uses (:meth:`StaticAnalysis.ik`) before it is called out of
     reach, so this check rejects no more than that seed would, only sooner.
 
+    A sample none of these reaches is rejected only if it is *proven* out of reach (farther
+    from the base than :meth:`StaticAnalysis.reach` allows, beyond the path's tolerance);
+    otherwise the closest posture found stands in for it, and the dynamic problem and the
+    verdict stage decide.
+
     Raises:
-        TaskError: A path point out of reach (file, point and time).
+        TaskError: A path point proven out of reach (file, point, time and the bound).
     """
     if task.path is None or task.end_effector is None:
         return
@@ -255,15 +272,22 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
                 return q
         return None
 
+    points = task.path.at(times / task.duration)
+    for t, target in zip(times, points, strict=True):
+        # A proof costs a norm: the first point proven out of reach, before any search.
+        statics.posture_on(target, [], task.path.tolerance, _where(task, target, t),
+                           search=False)
     previous = None
-    for t, target in zip(times, task.path.at(times / task.duration), strict=True):
+    for t, target in zip(times, points, strict=True):
         found = onto(target, seeds if previous is None else [previous, *seeds])
         if found is None:
             found = statics.ik(target, seeds if previous is None else [previous, *seeds],
                                previous)
         if found is None:
-            raise TaskError(f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                            f"t = {t:.3g} s is out of reach of '{task.end_effector}'")
+            # Called out of reach only with a proof (the chain's reach bound); a posture
+            # search that fails proves nothing, and the dynamic problem decides.
+            found = statics.posture_on(target, [] if previous is None else [previous],
+                                       task.path.tolerance, _where(task, target, t))
         previous = found
 
 
@@ -283,10 +307,15 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
         if best is None and len(starts) < len(seeds):
             best = statics.margin(points[k], seeds)  # the warm start fell off the point
         if best is None:
-            raise TaskError(f"{task.source}: path point {np.round(points[k], 4).tolist()} "
-                            f"at t = {times[k]:.3g} s is out of reach of "
-                            f"'{task.end_effector}'")
-        if found[k] is None or best.margin > found[k].margin:
+            # No margin search ended on the point: the closest posture found (raises only
+            # for a point proven out of reach).
+            q = statics.posture_on(points[k], starts, task.path.tolerance,
+                                   _where(task, points[k], times[k]))
+            best = statics.margin_at(q, points[k])
+        def rank(m: Margin) -> tuple[bool, float]:
+            return m.position_error < 1e-6, m.margin  # on the point first
+
+        if found[k] is None or rank(best) > rank(found[k]):
             found[k] = best
 
     # Continuation forwards, then backwards, each sample warm-started from its neighbour's
@@ -309,7 +338,14 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
     return Diagnosis(feasible=bool(margins_arr.min() >= -1e-9), times=times,
                      margins=margins_arr, joints=[f.joint for f in found],
                      binding=[f.binding for f in found], worst=worst,
-                     postures=np.array([f.q for f in found]))
+                     postures=np.array([f.q for f in found]),
+                     unreached=tuple(float(t) for t, f in zip(times, found, strict=True)
+                                     if f.position_error >= 1e-6))
+
+
+def _where(task: Task, point: np.ndarray, t: float) -> str:
+    """``file: path point [...] at t = ... s``: where an out-of-reach error points."""
+    return f"{task.source}: path point {np.round(point, 4).tolist()} at t = {t:.3g} s"
 
 
 def quick_screen(task: Task, robot: RobotModel, effort: np.ndarray, postures: np.ndarray
