@@ -6,6 +6,7 @@ on ``sys.path`` here, explicitly, rather than relying on pytest's rootdir insert
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -26,6 +27,25 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         if item.get_closest_marker("slow") and not item.get_closest_marker("timeout"):
             item.add_marker(pytest.mark.timeout(SLOW_TIMEOUT))
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    """Under coverage, in a pytest-xdist worker: save the worker's data before it reports
+    that it has finished.
+
+    The controller kills a worker that has not exited 10 s after that report, and on a
+    loaded machine coverage's own save at exit took longer: that worker's data was lost
+    (measured: ``view/browser.py`` at 29 % instead of 88 %)."""
+    if not os.environ.get("PYTEST_XDIST_WORKER"):
+        return
+    try:
+        import coverage
+    except ImportError:
+        return
+    current = coverage.Coverage.current()
+    if current is not None:
+        current.save()
 
 
 @pytest.fixture
