@@ -3,6 +3,8 @@ benchmarks/mutation.md, 2026-12-18 afternoon): each pins a requirement the suite
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -34,3 +36,30 @@ def test_verifier_run_samples_the_whole_motion_from_time_zero(duration, samples)
     np.testing.assert_array_equal(asked[0], np.linspace(0.0, duration, samples))
     assert asked[0][0] == 0.0 and asked[0][-1] == duration
     assert f"over {samples} samples" in checks[0].detail
+
+
+def test_a_failed_replay_says_by_how_much_and_on_which_interval():
+    """The replay's failure line: the measured angle error and the interval it was
+    measured on (the shortest tried), the same number as the check's error."""
+    table = bundled_table("planar3r")
+    original = model_from_table(table)
+    extended = model_from_table(table, PAPER_3R_FICTITIOUS)
+    motion = sine_motion(original.lower, original.upper, 2.0)
+    verifier = Verifier(original, extended, (ExternalLoad("j3_link", force=(-50.0, 0, 0)),))
+    right = verifier.dyn0.torques
+
+    def wrong(q, v, a):  # joint 2's torque off by 1e-3 relative
+        out = right(q, v, a).copy()
+        out[:, 1] *= 1.0 + 1e-3
+        return out
+
+    verifier.dyn0.torques = wrong
+    check = verifier.replay(motion, 2.0)
+    assert not check.passed and check.error > 1e-6
+    found = re.fullmatch(r"max \|q_replay - q\| (\S+) rad on \[0, (\S+)\] s, the shortest "
+                         r"interval tried", check.detail)
+    assert found, check.detail
+    assert float(found.group(1)) == pytest.approx(check.error, rel=1e-2)
+    # The first of the 20 intervals (0.1 s), halved down to where the check gives up.
+    assert 0.0 < float(found.group(2)) < 0.1
+    assert check.detail in check.line()
