@@ -22,17 +22,15 @@ EXEMPT = ("fictload/benchmarks/", "fictload/paper.py")
 """Benchmark and reproduction runners (scripts/bench_*.py, scripts/make_figures.py): they
 are measured, but timed runs are their tests, not the suite."""
 
-GAPS: dict[str, float] = {"fictload/view/browser.py": 56.0,
-                          "fictload/planning/storage.py": 84.0}
-"""User-facing modules measured below :data:`MODULE_FLOOR` (module -> its floor [%]).
+GAPS: dict[str, float] = {}
+"""User-facing modules measured below :data:`MODULE_FLOOR` (module -> its floor [%]): none.
 
-Measured on a clean clone, fast + slow suite (2026-12-18), each floor a point under it
-(timing-dependent branches):
-
-* ``view/browser.py`` (57.0 %): the headless-Chromium screenshot path runs in the slow view
-  tests only, and its error branches (no browser, a page that does not load) in no test;
-* ``planning/storage.py`` (84.6 %): the OpenSim Storage reader's rarer header forms and
-  error branches."""
+The two listed before (2026-12-18 morning) are closed: ``view/browser.py`` read 57.0 %
+because coverage did not follow Playwright's greenlets (``concurrency`` in pyproject's
+``[tool.coverage.run]`` now does; its error branches have tests in
+``tests/test_browser_driver.py``), and ``planning/storage.py`` (84.6 %) has its header
+forms and refusals in ``tests/test_storage_errors.py``. Both measured at 100.0 % on the
+fast suite plus the browser tests (2026-12-18 afternoon, benchmarks/coverage.md)."""
 
 
 def main() -> int:
