@@ -8,9 +8,11 @@ import re
 import numpy as np
 import pytest
 
-from fictload import ExternalLoad, model_from_table
+from fictload import ExtensionError, ExternalLoad, model_from_table
 from fictload.mechanics.verify import Verifier, sine_motion
 from fictload.models.bundled import PAPER_3R_FICTITIOUS, bundled_table
+from fictload.robot.dh import DHJoint, DHTable
+from fictload.robot.fictitious import FictitiousRequest, extend
 
 
 @pytest.mark.parametrize(("duration", "samples"), [(2.0, 5), (0.5, 3)])
@@ -63,3 +65,33 @@ def test_a_failed_replay_says_by_how_much_and_on_which_interval():
     # The first of the 20 intervals (0.1 s), halved down to where the check gives up.
     assert 0.0 < float(found.group(2)) < 0.1
     assert check.detail in check.line()
+
+
+MODIFIED = DHTable(name="m", convention="modified", joints=(
+    DHJoint("r", a=0.5, alpha=0.3), DHJoint("p", type="prismatic", d=0.2, a=0.1, lower=-1,
+                                            upper=1)))
+
+
+@pytest.mark.parametrize(("table", "asked", "reason"), [
+    (bundled_table("planar3r"), FictitiousRequest("j2", ("fx", "fy"), "parent"),
+     "in standard DH the first inserted row turns about / slides along z_(i-1), which is "
+     "the joint axis itself, so on the parent side the set must include fz"),
+    (bundled_table("planar3r"), FictitiousRequest("j2", ("fx", "mx"), "child"),
+     "in standard DH the last row of the group must end at DH frame {i}, whose x axis (x of "
+     "the reporting frame) has to be perpendicular to that row's axis, so the set must "
+     "include a component along y or z"),
+    (MODIFIED, FictitiousRequest("r", ("fx",), "child"),
+     "in modified DH the last row of the group ends at frame {i}, whose z axis is the joint "
+     "axis, so on the child side the set must include fz"),
+    (MODIFIED, FictitiousRequest("p", ("fx",), "parent"),
+     "in modified DH the first inserted row starts at frame {i-1}: its axis must be "
+     "perpendicular to x_(i-1) and, unless d_i = 0, along the joint axis; include mz"),
+], ids=["standard-parent", "standard-child", "modified-child", "modified-parent"])
+def test_each_refusal_gives_the_reason_of_its_convention_and_side(table, asked, reason):
+    """A request pure DH rows cannot realise is refused with the reason that belongs to
+    its table's convention and its side (four different geometric facts)."""
+    with pytest.raises(ExtensionError) as refused:
+        extend(table, [asked])
+    message = str(refused.value)
+    assert f"on the {asked.frame} side of {table.convention}-DH" in message
+    assert f": {reason}; requests that work: " in message, message
