@@ -95,9 +95,6 @@ def test_ragged_and_non_numeric_rows_name_their_line(tmp_path):
              "line 4: not a number (could not convert string to float: 'x')")
 
 
-@pytest.mark.xfail(strict=True, reason="read_storage numbers the data lines as if no blank "
-                   "line came after 'endheader' (it drops blank lines first), so an error "
-                   "after a blank line names the line before the bad one")
 def test_a_bad_line_after_a_blank_line_is_named_by_its_own_number(tmp_path):
     # Line 3 is blank, 4 the labels, 5 and 6 the rows.
     _refused(_write(tmp_path / "gap.mot", "m\nendheader\n\ntime\tj1\tj2\n0\t0\t0\n1\t0\n"),
