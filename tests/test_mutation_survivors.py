@@ -95,3 +95,39 @@ def test_each_refusal_gives_the_reason_of_its_convention_and_side(table, asked, 
     message = str(refused.value)
     assert f"on the {asked.frame} side of {table.convention}-DH" in message
     assert f": {reason}; requests that work: " in message, message
+
+
+# Survivors of the third measurement (after the solver and phase-1 merges).
+
+
+def test_slsqp_reports_the_multiplier_of_an_active_upper_bound():
+    """min (x0 - 2)^2 + x1^2 with x0 <= 1: the optimum (1, 0) sits on the bound, whose
+    multiplier is the pull of the cost, 2 (> 0 at an upper bound), and the result reports
+    it (SciPy returns no bound multipliers: they are recovered)."""
+    from fictload import solve_slsqp
+    from fictload.solvers.problem import NLPProblem
+
+    def cost(x: np.ndarray) -> tuple[float, np.ndarray]:
+        return float((x[0] - 2.0) ** 2 + x[1] ** 2), np.array([2.0 * (x[0] - 2.0), 2.0 * x[1]])
+
+    problem = NLPProblem(n=2, objective=cost, lb=np.array([-np.inf, -np.inf]),
+                         ub=np.array([1.0, np.inf]))
+    result = solve_slsqp(problem, np.array([0.0, 0.5]))
+    assert result.status == "optimal", result.message
+    np.testing.assert_allclose(result.x, [1.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(result.multipliers.box, [2.0, 0.0], atol=1e-6)
+    assert result.kkt_residual <= 1e-6
+
+
+@pytest.mark.parametrize(("starts", "near"), [(1, "near the explored one meets"),
+                                              (3, "near the explored ones meets")])
+def test_a_certificate_names_its_starts_in_the_right_number(starts, near):
+    """One start: "the explored one"; several: "the explored ones" — the message says how
+    local the claim is."""
+    from fictload.planning.feasibility import Phase1Result
+
+    result = Phase1Result(value=0.5, converged=True, tolerance=1e-5, x=np.zeros(3),
+                          binding=(), excess={"torque j1": 0.5}, iterations=10,
+                          wall_time=0.1, solver_message="slsqp: converged", starts=starts)
+    assert result.certified
+    assert near in result.message()
