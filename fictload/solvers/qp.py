@@ -305,7 +305,6 @@ class DenseQP:
         z = self._z
         # ProxSuite leaves multipliers of ~1e-30 on inactive rows.
         active = np.flatnonzero(np.abs(z) > 1e-14 * max(1.0, float(np.max(np.abs(z)))))
-        upper = z[active] > 0.0
         if independent and len(active):
             rows = G[active] / np.maximum(np.linalg.norm(G[active], axis=1), 1e-300)[:, None]
             weights = np.abs(z[active]) / float(np.max(np.abs(z[active])))
