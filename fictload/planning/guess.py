@@ -372,6 +372,11 @@ def seed_guess(name: str, task: Task, robot: RobotModel, effort: np.ndarray,
                                                            statics, progress))
 
 
+def path_point(task: Task, point: np.ndarray, t: float) -> str:
+    """``file: path point [...] at t = ... s``: where an out-of-reach error points."""
+    return f"{task.source}: path point {np.round(point, 4).tolist()} at t = {t:.3g} s"
+
+
 def _follow_path(task: Task, transcription: Transcription,
                  posture: Callable[[np.ndarray, np.ndarray | None], np.ndarray | None],
                  statics: StaticAnalysis,
@@ -386,10 +391,8 @@ def _follow_path(task: Task, transcription: Transcription,
     for k, target in enumerate(points):
         found = posture(target, out[-1] if out else None)
         if found is None:
-            found = statics.posture_on(
-                target, out[-1:], task.path.tolerance,
-                f"{task.source}: path point {np.round(target, 4).tolist()} at "
-                f"t = {transcription.times[k]:.3g} s")
+            found = statics.posture_on(target, out[-1:], task.path.tolerance,
+                                       path_point(task, target, transcription.times[k]))
         out.append(found)
         _report(progress, k, transcription)
     return np.array(out)

@@ -37,6 +37,7 @@ from .guess import (
     fit_control_points,
     fitted_guess,
     load_aware_postures,
+    path_point,
     starting_point,
 )
 from .task import SolverOptions, Task, load_task, task_models
@@ -275,7 +276,7 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
     points = task.path.at(times / task.duration)
     for t, target in zip(times, points, strict=True):
         # A proof costs a norm: the first point proven out of reach, before any search.
-        statics.posture_on(target, [], task.path.tolerance, _where(task, target, t),
+        statics.posture_on(target, [], task.path.tolerance, path_point(task, target, t),
                            search=False)
     previous = None
     for t, target in zip(times, points, strict=True):
@@ -287,7 +288,7 @@ def check_reach(task: Task, robot: RobotModel, effort: np.ndarray) -> None:
             # Called out of reach only with a proof (the chain's reach bound); a posture
             # search that fails proves nothing, and the dynamic problem decides.
             found = statics.posture_on(target, [] if previous is None else [previous],
-                                       task.path.tolerance, _where(task, target, t))
+                                       task.path.tolerance, path_point(task, target, t))
         previous = found
 
 
@@ -310,7 +311,7 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
             # No margin search ended on the point: the closest posture found (raises only
             # for a point proven out of reach).
             q = statics.posture_on(points[k], starts, task.path.tolerance,
-                                   _where(task, points[k], times[k]))
+                                   path_point(task, points[k], times[k]))
             best = statics.margin_at(q, points[k])
         def rank(m: Margin) -> tuple[bool, float]:
             return m.position_error < 1e-6, m.margin  # on the point first
@@ -341,11 +342,6 @@ def analyse(task: Task, robot: RobotModel, effort: np.ndarray,
                      postures=np.array([f.q for f in found]),
                      unreached=tuple(float(t) for t, f in zip(times, found, strict=True)
                                      if f.position_error >= 1e-6))
-
-
-def _where(task: Task, point: np.ndarray, t: float) -> str:
-    """``file: path point [...] at t = ... s``: where an out-of-reach error points."""
-    return f"{task.source}: path point {np.round(point, 4).tolist()} at t = {t:.3g} s"
 
 
 def quick_screen(task: Task, robot: RobotModel, effort: np.ndarray, postures: np.ndarray
